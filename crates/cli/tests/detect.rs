@@ -570,3 +570,31 @@ fn output_is_deterministic() {
     };
     assert_eq!(run(), run());
 }
+
+/// Without the `rerun` feature the flags exist but refuse clearly, before any output is made.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_flags_without_the_feature_say_how_to_get_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("out.rrd");
+    let frame = fixtures().join("uois_lab_tabletop/image_0000_depth.png");
+    for flags in [
+        vec!["--rerun-save".to_string(), rrd.display().to_string()],
+        vec!["--rerun".to_string()],
+    ] {
+        let out = exe()
+            .arg("detect")
+            .args(&flags)
+            .arg(&frame)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flags:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&flags[0]) && err.contains("--features rerun"),
+            "{flags:?}: {err}"
+        );
+        assert!(out.stdout.is_empty(), "{flags:?}: no frame is processed");
+    }
+    assert!(!rrd.exists());
+}

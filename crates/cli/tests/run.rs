@@ -629,3 +629,27 @@ fn demo_prints_the_same_timeline_every_run_with_one_grasp() {
     let b = run(&["demo"]);
     assert_eq!(a.stdout, b.stdout, "deterministic timeline");
 }
+
+/// Without the `rerun` feature `--rerun-save` is refused before the loop starts (no log made).
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_save_without_the_feature_is_refused_before_anything_moves() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.jsonl");
+    let rrd = dir.path().join("out.rrd");
+    let mut args: Vec<String> = SIM.iter().map(|s| s.to_string()).collect();
+    args.extend([
+        "--log".into(),
+        log.display().to_string(),
+        "--rerun-save".into(),
+        rrd.display().to_string(),
+    ]);
+    let out = Command::new(exe()).args(&args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert!(
+        err.contains("--rerun-save") && err.contains("--features rerun"),
+        "{err}"
+    );
+    assert!(!log.exists() && !rrd.exists());
+}

@@ -22,4 +22,7 @@ pub enum VizError {
     /// A PLY file could not be parsed.
     #[error("PLY: {0}")]
     Ply(String),
+    /// Logging to Rerun failed (feature `rerun`), or an `.rrd` file could not be read.
+    #[error("Rerun: {0}")]
+    Rerun(String),
 }

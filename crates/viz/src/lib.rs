@@ -10,6 +10,7 @@
 //! | point clouds per stage (P coloured by w of eq. 5, π* inliers, H_t, clusters) | [`stages`], [`ply`] | PLY |
 //! | per-object reconstructions in the form of the paper's Fig. 6 | [`figure`] | PNG |
 //! | rendering off the control loop's thread (drops, never blocks) | [`offload`] | — |
+//! | every stage streamed to a Rerun viewer or `.rrd` file (feature `rerun`) | `rerun_log` | Rerun |
 //!
 //! Coordinates are the camera frame of eq. 3 in millimetres: x right, y down, z forward
 //! (optical axis). Pixel (u, v) is column u, row v, origin top-left.
@@ -27,6 +28,8 @@ pub mod image;
 pub mod offload;
 pub mod overlay;
 pub mod ply;
+#[cfg(feature = "rerun")]
+pub mod rerun_log;
 pub mod shade;
 pub mod stages;
 

@@ -14,6 +14,7 @@ pub struct Offload<T: Send + 'static> {
     worker: Option<JoinHandle<()>>,
     dropped: Arc<AtomicU64>,
     done: Arc<AtomicU64>,
+    submitted: AtomicU64,
 }
 
 impl<T: Send + 'static> Offload<T> {
@@ -27,7 +28,7 @@ impl<T: Send + 'static> Offload<T> {
             .spawn(move || {
                 for item in rx {
                     handle(item);
-                    done_w.fetch_add(1, Ordering::Relaxed);
+                    done_w.fetch_add(1, Ordering::Release);
                 }
             })?;
         Ok(Self {
@@ -35,6 +36,7 @@ impl<T: Send + 'static> Offload<T> {
             worker: Some(worker),
             dropped: Arc::new(AtomicU64::new(0)),
             done,
+            submitted: AtomicU64::new(0),
         })
     }
 
@@ -45,11 +47,48 @@ impl<T: Send + 'static> Offload<T> {
             return false;
         };
         match tx.try_send(item) {
-            Ok(()) => true,
+            Ok(()) => {
+                self.submitted.fetch_add(1, Ordering::Relaxed);
+                true
+            }
             Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
                 self.dropped.fetch_add(1, Ordering::Relaxed);
                 false
             }
+        }
+    }
+
+    /// Whether the worker has handled everything submitted so far (nothing queued, nothing in
+    /// hand): an item submitted now is taken at once.
+    pub fn is_idle(&self) -> bool {
+        self.tx.is_some()
+            && self.done.load(Ordering::Acquire) >= self.submitted.load(Ordering::Relaxed)
+    }
+
+    /// Builds an item with `make` and submits it only if the worker is idle
+    /// ([`Offload::is_idle`]); otherwise counts a drop without calling `make`. For snapshots
+    /// that cost something to build: a busy worker costs the caller nothing. Returns whether
+    /// the item was handed over.
+    pub fn submit_if_idle(&self, make: impl FnOnce() -> T) -> bool {
+        if !self.is_idle() {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+            return false;
+        }
+        self.submit(make())
+    }
+
+    /// Hands `item` to the worker, waiting for room if it is busy: for callers that must not
+    /// lose items and may wait (e.g. a loop in simulated time). Returns `false` if the worker
+    /// has stopped.
+    pub fn submit_blocking(&self, item: T) -> bool {
+        let Some(tx) = &self.tx else {
+            return false;
+        };
+        if tx.send(item).is_ok() {
+            self.submitted.fetch_add(1, Ordering::Relaxed);
+            true
+        } else {
+            false
         }
     }
 
@@ -120,5 +159,55 @@ mod tests {
         assert_eq!(handled, 2);
         assert!(dropped >= 48);
         assert_eq!(seen_rx.iter().collect::<Vec<_>>(), vec![0, 1]);
+    }
+
+    #[test]
+    fn submit_if_idle_builds_nothing_for_a_busy_worker() {
+        let (gate_tx, gate_rx) = channel::<()>();
+        let w = Offload::spawn("test-viz-idle", move |_: u32| {
+            let _ = gate_rx.recv();
+        })
+        .unwrap();
+        assert!(w.is_idle());
+        assert!(w.submit_if_idle(|| 0));
+        // Busy (at the gate) until released: nothing is built.
+        let mut built = 0;
+        for i in 1..20 {
+            assert!(!w.submit_if_idle(|| {
+                built += 1;
+                i
+            }));
+        }
+        assert_eq!(built, 0);
+        assert_eq!(w.dropped(), 19);
+        gate_tx.send(()).unwrap();
+        for _ in 0..1000 {
+            if w.is_idle() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(w.is_idle());
+        drop(gate_tx);
+        assert!(w.submit_if_idle(|| 5));
+        assert_eq!(w.finish().unwrap(), (2, 19));
+    }
+
+    #[test]
+    fn submit_blocking_loses_nothing() {
+        let (seen_tx, seen_rx) = channel::<u32>();
+        let w = Offload::spawn("test-viz-block", move |i: u32| {
+            std::thread::sleep(Duration::from_micros(200));
+            let _ = seen_tx.send(i);
+        })
+        .unwrap();
+        for i in 0..50 {
+            assert!(w.submit_blocking(i));
+        }
+        assert_eq!(w.finish().unwrap(), (50, 0));
+        assert_eq!(
+            seen_rx.iter().collect::<Vec<_>>(),
+            (0..50).collect::<Vec<_>>()
+        );
     }
 }

@@ -29,9 +29,11 @@ pub struct Args {
     /// Also write the JSON-lines event log here (refused if it exists, unless --overwrite).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
-    /// Replace an existing --log file.
+    /// Replace an existing --log or --rerun-save file.
     #[arg(long)]
     pub overwrite: bool,
+    #[command(flatten)]
+    pub rerun: super::run::runloop::viz::RerunArgs,
 }
 
 /// The demo's default seed: a scene where the approached banana becomes the eq. 14 target
@@ -50,6 +52,7 @@ fn run_args(a: &Args) -> super::run::Args {
         script: None,
         log: a.log.clone(),
         overwrite: a.overwrite,
+        rerun: a.rerun.clone(),
         fps: Some(10.0),
         fast: !a.real_time,
         tick_hz: 100.0,

@@ -1,5 +1,8 @@
 //! `exograsp detect`: Algorithm 1 on recorded depth frames, one JSON object per frame on stdout
 //! (JSON Lines). The schema is documented in the README ("Output of `exograsp detect`").
+//! `--rerun` / `--rerun-save FILE.rrd` (binaries built with `--features rerun`) also stream
+//! every stage of every frame to Rerun, on the `frame` timeline (the frame's position in the
+//! input, from 0).
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -12,6 +15,8 @@ use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, Intrin
 use exograsp_io::source::Frame;
 use exograsp_io::{read_depth_with_info, read_intrinsics, Overwrite};
 use serde_json::{json, Value};
+
+use super::run::runloop::viz::{open_detect, DetectViz, RerunArgs};
 
 /// How frames are read and which parameters apply: shared by the commands that run the detector
 /// on files (`detect`, `render`).
@@ -62,9 +67,12 @@ pub struct Args {
     /// Write a 16-bit label PNG per frame here (0 none, 1 plane, 2 noise, 3 + k cluster k).
     #[arg(long, value_name = "DIR")]
     pub labels_out: Option<PathBuf>,
-    /// Replace label files that already exist in --labels-out.
+    /// Replace label files that already exist in --labels-out, and an existing --rerun-save
+    /// file.
     #[arg(long)]
     pub overwrite: bool,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
     /// Read frames from a source instead of files: `bag:FILE` (RealSense .bag / .db3) or
     /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one).
     #[arg(long, value_name = "SPEC", conflicts_with = "frames")]
@@ -177,20 +185,32 @@ pub fn load_frame(
     Ok((depth, entry.intrinsics))
 }
 
-/// Runs the detector on one frame and writes its label image if asked.
+/// Where the results of each frame go besides stdout.
+struct Outputs<'a> {
+    labels: Option<(&'a Path, Overwrite)>,
+    label_buf: Vec<u16>,
+    viz: Option<&'a DetectViz>,
+}
+
+/// Runs the detector on frame `index` and writes its label image and Rerun log if asked.
 fn run_one(
     det: &mut Detector,
     clock: &mut Wall,
+    index: u64,
     name: &str,
     depth: &DepthImage,
     intrinsics: &Intrinsics,
-    labels: Option<(&Path, Overwrite)>,
-    label_buf: &mut Vec<u16>,
+    outputs: &mut Outputs<'_>,
 ) -> Result<Value, String> {
     let d = det
         .detect(depth, intrinsics, clock)
         .map_err(|e| format!("{name}: {e}"))?;
-    if let Some((dir, overwrite)) = labels {
+    if let Some(v) = outputs.viz {
+        v.frame(index, det, depth, intrinsics, &d)
+            .map_err(|e| format!("{name}: {e:#}"))?;
+    }
+    let label_buf = &mut outputs.label_buf;
+    if let Some((dir, overwrite)) = outputs.labels {
         det.label_image(depth, label_buf);
         let stem = Path::new(name)
             .file_stem()
@@ -227,10 +247,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     };
     let labels = labels_dir.map(|d| (d, overwrite));
     let mut det = Detector::new(cfg)?;
+    let viz = open_detect(&args.rerun, args.overwrite)?;
+    let mut outputs = Outputs {
+        labels,
+        label_buf: Vec::new(),
+        viz: viz.as_ref(),
+    };
+    let mut index: u64 = 0;
     let mut clock = Wall(Instant::now());
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
-    let mut label_buf = Vec::new();
     let mut failed = 0usize;
     let emit =
         |out: &mut std::io::BufWriter<std::io::StdoutLock>, v: Value| -> anyhow::Result<()> {
@@ -256,17 +282,18 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     let v = run_one(
                         &mut det,
                         &mut clock,
+                        index,
                         &origin,
                         &depth,
                         &intrinsics,
-                        labels,
-                        &mut label_buf,
+                        &mut outputs,
                     )
                     .unwrap_or_else(|e| {
                         failed += 1;
                         error_json(&origin, &e)
                     });
                     emit(&mut out, v)?;
+                    index += 1;
                 }
                 Ok(None) => break,
                 Err(e) => {
@@ -306,11 +333,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 Ok((depth, intr)) => run_one(
                     &mut det,
                     &mut clock,
+                    index,
                     &name,
                     &depth,
                     &intr,
-                    labels,
-                    &mut label_buf,
+                    &mut outputs,
                 )
                 .unwrap_or_else(|e| {
                     failed += 1;
@@ -322,6 +349,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 }
             };
             emit(&mut out, v)?;
+            index += 1;
             if let Some(b) = &bar {
                 b.inc(1);
             }
@@ -329,6 +357,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
+    }
+    if let Some(v) = viz {
+        v.finish()?;
     }
     if failed > 0 {
         eprintln!(

@@ -14,6 +14,10 @@
 //!   monotonic time.
 //! - On stdin (with `--stdin`): `s` prints the stats line, `r` releases, `a` re-arms, `q` stops
 //!   (released state, log flushed). `--stats-every S` prints the stats line every S seconds.
+//! - `--rerun` / `--rerun-save FILE.rrd` (binaries built with `--features rerun`): every
+//!   processed frame and controller tick streamed to Rerun, off the loop's thread; in real time
+//!   a frame arriving while the logger is busy is skipped for visualisation, never waited for
+//!   (see `runloop::viz`).
 //! - Exit status: 0 = the run ended normally, 3 = the safety supervisor faulted during the run
 //!   (the glove was released by it), 2 = an error (the glove is released and the log flushed
 //!   first whenever the loop had started).
@@ -35,6 +39,7 @@ use exograsp_control::{ControllerConfig, ModeKind};
 use runloop::actuator::{Actuator, SerialActuator, SimActuator};
 use runloop::inbox::{Inbox, ThreadInbox, VirtualInbox};
 use runloop::source::{FeedSpec, SimSpec};
+use runloop::viz::{RerunArgs, RunViz};
 use runloop::{EndReason, LoopConfig, Outcome, Requests, Sinks};
 
 /// Control mode on the command line.
@@ -79,9 +84,11 @@ pub struct Args {
     /// JSON-lines event log (refused if the file exists, unless --overwrite).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
-    /// Replace an existing --log file.
+    /// Replace an existing --log or --rerun-save file.
     #[arg(long)]
     pub overwrite: bool,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
     /// Playback / render rate, frames per second (frame folders default to 10; recordings use
     /// their own timestamps unless this is given).
     #[arg(long, value_name = "FPS")]
@@ -163,6 +170,7 @@ pub(crate) struct Prepared {
     pub fps: Option<f64>,
     pub stall_after: Option<u64>,
     pub actuator: String,
+    pub rerun: RerunArgs,
 }
 
 /// Parses and validates the arguments (files read, configurations checked).
@@ -172,6 +180,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
     positive("--hold-s", a.hold_s)?;
     positive("--stats-every", a.stats_every)?;
     positive("--depth-unit", a.depth_unit)?;
+    a.rerun.check_available()?;
     anyhow::ensure!(
         a.tail_s.is_finite() && a.tail_s >= 0.0,
         "--tail-s: expected a finite value >= 0, got {}",
@@ -266,6 +275,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         fps: a.fps,
         stall_after: a.stall_after_frames,
         actuator: a.actuator.clone(),
+        rerun: a.rerun.clone(),
     })
 }
 
@@ -278,11 +288,19 @@ pub(crate) fn execute(
     timeline: &mut dyn FnMut(&str),
     stats: &mut dyn FnMut(&str),
 ) -> anyhow::Result<Outcome> {
-    // The log first: refusing to overwrite must happen before anything moves.
+    // The output files first: refusing to overwrite must happen before anything moves.
+    if let (Some(rrd), false) = (&p.rerun.rerun_save, overwrite) {
+        anyhow::ensure!(
+            !rrd.exists(),
+            "--rerun-save {}: the file exists; pass --overwrite to replace it",
+            rrd.display()
+        );
+    }
     let mut log = match log_path {
         Some(path) => Some(runloop::log::EventLog::create(path, overwrite)?),
         None => None,
     };
+    let mut viz = RunViz::open(&p.rerun, overwrite, p.cfg.virtual_time)?;
     let start = std::time::Instant::now();
     let inbox: Option<Box<dyn Inbox>> = match &p.feed {
         Some(f) if p.cfg.virtual_time => {
@@ -304,14 +322,22 @@ pub(crate) fn execute(
         log: log.as_mut(),
         timeline,
         stats,
+        viz: viz.as_mut().map(|v| v as &mut dyn runloop::viz::Visualiser),
     };
-    runloop::run_loop(&p.cfg, inbox, actuator.as_mut(), &mut sinks, requests)
+    let mut outcome = runloop::run_loop(&p.cfg, inbox, actuator.as_mut(), &mut sinks, requests)?;
+    outcome.viz = viz.map(|v| v.finish().map_err(|e| format!("{e:#}")));
+    Ok(outcome)
 }
 
 /// The exit status of a finished run; prints the end report to stderr.
 pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
     for l in outcome.summary.lines() {
         eprintln!("{l}");
+    }
+    match &outcome.viz {
+        Some(Ok(l)) => eprintln!("{l}"),
+        Some(Err(e)) => eprintln!("visualisation failed: {e}"),
+        None => {}
     }
     if let Err(e) = &outcome.released {
         anyhow::bail!("the glove could not be released: {e}");
@@ -320,6 +346,9 @@ pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
         EndReason::Error(e) => anyhow::bail!("{e} (the glove was released)"),
         EndReason::SourceFailed(e) => anyhow::bail!("source failed: {e} (the glove was released)"),
         _ => {}
+    }
+    if let Some(Err(e)) = &outcome.viz {
+        anyhow::bail!("{e} (the run itself ended normally)");
     }
     Ok(if outcome.faulted {
         eprintln!("the safety supervisor faulted during the run (see the timeline / log)");

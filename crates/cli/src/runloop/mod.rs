@@ -20,6 +20,7 @@ pub mod log;
 pub mod source;
 pub mod stats;
 pub mod timeline;
+pub mod viz;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -132,6 +133,9 @@ pub struct Outcome {
     pub closes: u64,
     /// Statistics.
     pub summary: Summary,
+    /// What the visualisation logged (`Err`: it failed), if it was on; set by the caller that
+    /// owns it.
+    pub viz: Option<Result<String, String>>,
 }
 
 struct Wall(Instant);
@@ -158,6 +162,9 @@ pub struct Sinks<'a> {
     pub timeline: &'a mut dyn FnMut(&str),
     /// Stats lines (on request and every `stats_every_s`).
     pub stats: &'a mut dyn FnMut(&str),
+    /// Visualisation (`--rerun`, `--rerun-save`): every processed frame after its servo
+    /// command, and every tick.
+    pub viz: Option<&'a mut dyn viz::Visualiser>,
 }
 
 impl Sinks<'_> {
@@ -334,6 +341,7 @@ pub fn run_loop(
         faulted: st.faulted,
         closes: st.closes,
         summary,
+        viz: None,
     })
 }
 
@@ -461,8 +469,33 @@ fn step(
     if out.state.supervisor == SupervisorState::Faulted {
         st.faulted = true;
     }
-    // 6. Log and timeline.
     let force_n = reading.contact_force_n.or(out.state.force_n);
+    // 6. Visualisation, after the command went out (hands over, never waits in real time).
+    if let Some(v) = sinks.viz.as_deref_mut() {
+        let t0 = Instant::now();
+        if let (Some(d), Some((det, _))) = (&frame, &detection) {
+            let f = &d.frame.frame;
+            v.frame(
+                now_s,
+                f.frame_number,
+                detector,
+                &f.depth,
+                &f.intrinsics,
+                det,
+                out.state.tau_mm,
+            );
+            st.stats.viz_handoff(t0.elapsed().as_secs_f64() * 1000.0);
+        }
+        v.tick(&viz::Tick {
+            now_s,
+            servo_command: out.servo_command,
+            phase: out.state.mode.phase,
+            supervisor: out.state.supervisor,
+            closure: out.state.closure,
+            force_n,
+        });
+    }
+    // 7. Log and timeline.
     let view = StepView {
         command: out.servo_command,
         closure: out.state.closure,
@@ -535,7 +568,7 @@ fn step(
     if frame.is_some() || !out.events.is_empty() {
         sinks.flush()?;
     }
-    // 7. Stats on demand.
+    // 8. Stats on demand.
     let due = st.next_stats_s.is_some_and(|t| now_s >= t - 1e-9);
     if due || requests.stats.swap(false, Ordering::SeqCst) {
         if let (Some(t), Some(every)) = (st.next_stats_s, cfg.stats_every_s) {

@@ -26,6 +26,7 @@ pub struct Stats {
     latency_ms: Vec<f64>,
     processing_ms: Vec<f64>,
     stages: [Vec<f64>; 7],
+    viz_ms: Vec<f64>,
     frames: u64,
     first_frame_s: Option<f64>,
     last_frame_s: Option<f64>,
@@ -71,6 +72,13 @@ pub struct Summary {
     pub processing_p99_ms: Option<f64>,
     /// Detector stage medians, ms.
     pub stage_median_ms: Option<StageMedians>,
+    /// With visualisation on: what handing a frame to it cost the loop (snapshot + hand-off,
+    /// after the servo command), p50, ms.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub viz_handoff_p50_ms: Option<f64>,
+    /// p99, ms.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub viz_handoff_p99_ms: Option<f64>,
     /// Loop time at the end, s.
     pub duration_s: f64,
 }
@@ -97,6 +105,11 @@ impl Stats {
                 v.push(x);
             }
         }
+    }
+
+    /// Records what handing a processed frame to the visualisation cost the loop, ms.
+    pub fn viz_handoff(&mut self, ms: f64) {
+        self.viz_ms.push(ms);
     }
 
     /// The summary so far.
@@ -126,6 +139,8 @@ impl Stats {
                 scene: med(5),
                 total: med(6),
             }),
+            viz_handoff_p50_ms: percentile(&self.viz_ms, 0.5),
+            viz_handoff_p99_ms: percentile(&self.viz_ms, 0.99),
             duration_s,
         }
     }
@@ -164,6 +179,13 @@ impl Summary {
                 "detector stage medians: cloud {:.2}, density {:.2}, prosac {:.2}, residual {:.2}, \
                  dbscan {:.2}, scene {:.2}, total {:.2} ms",
                 s.cloud, s.density, s.prosac, s.residual, s.dbscan, s.scene, s.total
+            ));
+        }
+        if self.viz_handoff_p50_ms.is_some() {
+            out.push(format!(
+                "visualisation hand-off per frame (after the command): p50 {}, p99 {}",
+                ms(self.viz_handoff_p50_ms),
+                ms(self.viz_handoff_p99_ms)
             ));
         }
         out

@@ -220,6 +220,52 @@ fn approach_sequence_closes_in_on_the_object() {
 }
 
 #[test]
+fn approach_has_one_object_unless_distractors_are_asked_for() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |name: &str, extra: &[&str]| {
+        let out = tmp.path().join(name);
+        let mut args = vec![
+            "sim",
+            "approach",
+            "--out",
+            out.to_str().unwrap(),
+            "--object",
+            "cup",
+            "--frames",
+            "2",
+            "--width",
+            "96",
+            "--height",
+            "72",
+        ];
+        args.extend_from_slice(extra);
+        let o = exograsp(&args);
+        (o, out.join("seq_000_cup"))
+    };
+    let (o, dir) = run("alone", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let gt = read_json(&dir.join("frame_0000_gt.json"));
+    assert_eq!(gt["objects"].as_array().unwrap().len(), 1);
+    let (o, dir) = run("cluttered", &["--distractors", "2-3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let gt = read_json(&dir.join("frame_0000_gt.json"));
+    let n = gt["objects"].as_array().unwrap().len();
+    assert!((3..=4).contains(&n), "{n} objects");
+    let manifest = read_json(&tmp.path().join("cluttered/manifest.json"));
+    assert_eq!(
+        manifest["config"]["approach"]["distractors"],
+        serde_json::json!([2, 3])
+    );
+    // The ground truth's candidate threshold defaults to what the default detector can pick.
+    assert_eq!(gt["min_visible_px"], 30 * 6 * 6);
+    for bad in ["3-1", "x", "2-x"] {
+        let (o, _) = run(&format!("bad{bad}"), &["--distractors", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {o:?}");
+        assert!(stderr(&o).contains("--distractors"), "{}", stderr(&o));
+    }
+}
+
+#[test]
 fn committed_fixtures_regenerate_bit_identically() {
     // The exact commands are in fixtures/sim/README.md.
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/sim");

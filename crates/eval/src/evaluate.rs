@@ -2,7 +2,7 @@
 //! [`crate::loader`], time from the caller's [`Clock`].
 
 use exograsp_core::config::TargetRule;
-use exograsp_core::{Clock, Detector};
+use exograsp_core::{Clock, DetectConfig, Detector};
 
 use crate::aggregate::{accuracy_report, AccuracyReport, FrameRecord};
 use crate::error::EvalError;
@@ -10,13 +10,17 @@ use crate::loader::{LabelledFrame, SequenceFrames};
 use crate::rsr::{keyframe, rsr_report, RsrReport, Sequence};
 use crate::score::{score_frame, score_target, Overlap, ScoreConfig};
 
-/// The frame's true target by the rule the detector uses (`target.rule`): the accuracy scores
-/// whether the detector picks the object its own rule picks on the true segmentation.
-pub fn true_target_for(frame: &LabelledFrame, rule: TargetRule) -> Option<usize> {
-    match rule {
-        TargetRule::Norm => frame.true_target,
-        TargetRule::OpticalAxis => frame.true_target_optical_axis,
-    }
+/// The frame's true target for a detector configured with `detector`: its rule (`target.rule`)
+/// on the true segmentation, among the objects it can pick ([`ScoreConfig::target_px_for`]). The
+/// accuracy scores whether the detector picks the object its own rule picks on the true
+/// segmentation.
+pub fn true_target_for(
+    frame: &LabelledFrame,
+    detector: &DetectConfig,
+    cfg: &ScoreConfig,
+) -> Option<usize> {
+    let rule: TargetRule = detector.target.rule;
+    frame.true_target(rule, cfg.target_px_for(detector))
 }
 
 /// Detects and scores one frame against its true target.
@@ -38,7 +42,7 @@ fn detect_and_score(
         labels,
         &frame.truth,
         d.target.map(|t| t.id),
-        true_target_for(frame, det.config().target.rule),
+        true_target_for(frame, det.config(), cfg),
         cfg,
     )?;
     Ok(FrameRecord {
@@ -101,7 +105,7 @@ pub fn evaluate_rsr(
                 seq.frame_index,
                 f.name.clone(),
                 target,
-                true_target_for(f, det.config().target.rule).map(|t| t == seq.approached),
+                true_target_for(f, det.config(), cfg).map(|t| t == seq.approached),
                 seq.camera_to_object_mm,
                 recalled,
             ));

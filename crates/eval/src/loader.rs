@@ -13,9 +13,11 @@
 //!
 //! The ground-truth JSON is read defensively (only the fields below, each checked):
 //! `objects[].label` (or `.index`, label = 10 + index), `objects[].name`, `objects[].category`
-//! (`seen`/`unseen`), `target.label` (or `.index`; null = no target), `target_optical_axis`
-//! (likewise; computed from the labels when absent), and for approach sequences
-//! `sequence.frame_index`, `sequence.approached_index`, `sequence.camera_to_object_mm`.
+//! (`seen`/`unseen`), `objects[].visible_px` and `objects[].visible_centroid_mm` (optional: the
+//! true-target candidates, [`crate::truth_target`]; from the labels when absent), `target.label`
+//! (or `.index`; null = no target; checked, but the evaluation recomputes the target for the
+//! detector configuration it scores), and for approach sequences `sequence.frame_index`,
+//! `sequence.approached_index`, `sequence.camera_to_object_mm`.
 
 use std::path::{Path, PathBuf};
 
@@ -27,7 +29,7 @@ use serde_json::Value;
 use crate::aggregate::{Group, ObjectMeta};
 use crate::convention::{LabelConvention, TruthImage};
 use crate::error::EvalError;
-use crate::truth_target::true_target;
+use crate::truth_target::{label_candidates, pick_target, Candidate};
 
 /// `--labels`: the convention, or automatic choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,9 +64,6 @@ pub struct LoadOptions {
     pub intrinsics: Option<IntrinsicsFile>,
     /// Metres per depth unit, overriding the intrinsics file and the PNG.
     pub depth_unit_m: Option<f64>,
-    /// Fewest scored pixels of an eq. 14 target candidate when the target is computed from the
-    /// labels (no ground-truth JSON).
-    pub min_object_px: usize,
 }
 
 /// Approach-sequence ground truth of a frame.
@@ -91,12 +90,18 @@ pub struct LabelledFrame {
     pub truth: TruthImage,
     /// Object names and groups, by truth index.
     pub objects: Vec<ObjectMeta>,
-    /// Index of the true target by eq. 14 (‖c‖₂), if any.
-    pub true_target: Option<usize>,
-    /// Index of the true target by the optical-axis rule (√(x² + y²)), if any.
-    pub true_target_optical_axis: Option<usize>,
+    /// True-target candidates by truth index ([`crate::truth_target`]).
+    pub candidates: Vec<Candidate>,
     /// Sequence data (approach sets).
     pub sequence: Option<SequenceTruth>,
+}
+
+impl LabelledFrame {
+    /// The frame's true target by `rule` among objects with at least `min_px` pixels
+    /// ([`pick_target`]).
+    pub fn true_target(&self, rule: TargetRule, min_px: usize) -> Option<usize> {
+        pick_target(&self.candidates, rule, min_px)
+    }
 }
 
 /// The label image path of a depth frame: `NAME_depth.EXT` → `NAME_label.png`, else
@@ -130,6 +135,11 @@ pub struct GtObject {
     pub name: String,
     /// Group.
     pub group: Option<Group>,
+    /// Noise-free visible pixels (`visible_px`), if given.
+    pub visible_px: Option<usize>,
+    /// Centroid of the visible points, camera frame, mm (`visible_centroid_mm`; null when not
+    /// visible), if given.
+    pub visible_centroid_mm: Option<Option<[f64; 3]>>,
 }
 
 /// What the evaluation reads from `NAME_gt.json`.
@@ -139,10 +149,10 @@ pub struct GtFile {
     pub size: Option<(u32, u32)>,
     /// All objects.
     pub objects: Vec<GtObject>,
-    /// Object id of the target (eq. 14).
+    /// Object id of the target (eq. 14) the generator wrote (for its `min_visible_px`).
     pub target: Option<u32>,
     /// Object id of the target by the optical-axis rule (`target_optical_axis`); `None` when
-    /// the file has no such field (then it is computed from the labels).
+    /// the file has no such field.
     pub target_optical_axis: Option<Option<u32>>,
     /// Frame index and approached object id, and the true distance, for sequences.
     pub sequence: Option<(usize, u32, Option<f64>)>,
@@ -217,7 +227,46 @@ pub fn parse_gt(path: &Path, text: &str) -> Result<GtFile, EvalError> {
                 format!("{field}: object id {id} listed twice"),
             ));
         }
-        objects.push(GtObject { id, name, group });
+        let visible_px = match o.get("visible_px") {
+            None | Some(Value::Null) => None,
+            Some(v) => Some(
+                v.as_u64()
+                    .and_then(|x| usize::try_from(x).ok())
+                    .ok_or_else(|| {
+                        gt_err(path, format!("{field}.visible_px: expected a pixel count"))
+                    })?,
+            ),
+        };
+        let visible_centroid_mm = match o.get("visible_centroid_mm") {
+            None => None,
+            Some(Value::Null) => Some(None),
+            Some(v) => {
+                let xyz: Option<Vec<f64>> = v
+                    .as_array()
+                    .filter(|a| a.len() == 3)
+                    .map(|a| a.iter().filter_map(Value::as_f64).collect());
+                match xyz.as_deref() {
+                    Some(&[x, y, z]) if x.is_finite() && y.is_finite() && z.is_finite() => {
+                        Some(Some([x, y, z]))
+                    }
+                    _ => {
+                        return Err(gt_err(
+                            path,
+                            format!(
+                                "{field}.visible_centroid_mm: expected [x, y, z] in mm or null"
+                            ),
+                        ))
+                    }
+                }
+            }
+        };
+        objects.push(GtObject {
+            id,
+            name,
+            group,
+            visible_px,
+            visible_centroid_mm,
+        });
     }
     let known = |id: u32, field: &str| -> Result<u32, EvalError> {
         if objects.iter().any(|o| o.id == id) {
@@ -411,38 +460,32 @@ pub fn load_frame(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let from_labels = |rule| true_target(&truth, &depth, &intrinsics, opts.min_object_px, rule);
-    let (objects, true_target, true_target_optical_axis, sequence) = match &gt {
+    let from_labels = label_candidates(&truth, &depth, &intrinsics);
+    let (objects, candidates, sequence) = match &gt {
         Some(g) => {
-            let objects = truth
-                .object_ids
-                .iter()
-                .map(|&id| {
-                    g.objects
-                        .iter()
-                        .find(|o| o.id == id)
-                        .map(|o| ObjectMeta {
-                            name: o.name.clone(),
-                            group: o.group,
-                        })
-                        .ok_or_else(|| {
-                            gt_err(
-                                &gt_path,
-                                format!(
-                                    "label {} of {} has no entry in `objects`",
-                                    convention.object_label(id),
-                                    label_path.display()
-                                ),
-                            )
-                        })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
+            let mut objects = Vec::with_capacity(truth.objects());
+            let mut candidates = Vec::with_capacity(truth.objects());
+            for (j, &id) in truth.object_ids.iter().enumerate() {
+                let o = g.objects.iter().find(|o| o.id == id).ok_or_else(|| {
+                    gt_err(
+                        &gt_path,
+                        format!(
+                            "label {} of {} has no entry in `objects`",
+                            convention.object_label(id),
+                            label_path.display()
+                        ),
+                    )
+                })?;
+                objects.push(ObjectMeta {
+                    name: o.name.clone(),
+                    group: o.group,
+                });
+                candidates.push(match (o.visible_px, o.visible_centroid_mm) {
+                    (Some(px), Some(centroid_mm)) => Candidate { px, centroid_mm },
+                    _ => from_labels[j],
+                });
+            }
             let idx = |id: u32| truth.object_index(id);
-            let target = g.target.and_then(idx);
-            let target_axis = match g.target_optical_axis {
-                Some(t) => t.and_then(idx),
-                None => from_labels(TargetRule::OpticalAxis),
-            };
             let seq = g.sequence.and_then(|(frame_index, a, dist)| {
                 idx(a).map(|approached| SequenceTruth {
                     frame_index,
@@ -450,7 +493,7 @@ pub fn load_frame(
                     camera_to_object_mm: dist,
                 })
             });
-            (objects, target, target_axis, seq)
+            (objects, candidates, seq)
         }
         None => {
             let objects = truth
@@ -461,12 +504,7 @@ pub fn load_frame(
                     group: None,
                 })
                 .collect();
-            (
-                objects,
-                from_labels(TargetRule::Norm),
-                from_labels(TargetRule::OpticalAxis),
-                None,
-            )
+            (objects, from_labels, None)
         }
     };
     Ok(LabelledFrame {
@@ -475,8 +513,7 @@ pub fn load_frame(
         intrinsics,
         truth,
         objects,
-        true_target,
-        true_target_optical_axis,
+        candidates,
         sequence,
     })
 }

@@ -32,10 +32,14 @@ pub struct ScoreConfig {
     /// Fraction of an object's pixels a cluster must hold to "cover" it (over-/under-segmentation).
     /// Default 0.1.
     pub coverage: f64,
-    /// Fewest scored pixels of an object for it to be evaluated and to be a target candidate of
-    /// eq. 14 on label images without a ground-truth JSON. Default 480 px (the simulator's
-    /// `min_visible_px`, 0.16 % of a 640×480 frame).
+    /// Fewest scored pixels of an object for it to be evaluated (instance recall,
+    /// over-/under-segmentation). Default 480 px (0.16 % of a 640×480 frame).
     pub min_object_px: usize,
+    /// Fewest pixels of a true-target candidate (eq. 14 on the true segmentation,
+    /// [`crate::truth_target`]). `None` (default): derived from the detector configuration being
+    /// scored, `exograsp_sim::min_target_px` = `target.min_cluster_points × cloud.decimation²`
+    /// (1080 px with the defaults), so the truth only offers objects that detector can pick.
+    pub min_target_px: Option<usize>,
 }
 
 impl Default for ScoreConfig {
@@ -44,11 +48,19 @@ impl Default for ScoreConfig {
             iou_threshold: 0.5,
             coverage: 0.1,
             min_object_px: 480,
+            min_target_px: None,
         }
     }
 }
 
 impl ScoreConfig {
+    /// The true-target candidate threshold for a detector configured with `detector`:
+    /// [`Self::min_target_px`] or, when `None`, `exograsp_sim::min_target_px(detector)`.
+    pub fn target_px_for(&self, detector: &exograsp_core::DetectConfig) -> usize {
+        self.min_target_px
+            .unwrap_or_else(|| exograsp_sim::min_target_px(detector))
+    }
+
     /// Checks the thresholds: IoU in (0, 1], coverage in (0, 1].
     pub fn validate(&self) -> Result<(), EvalError> {
         let unit = |x: f64| x.is_finite() && x > 0.0 && x <= 1.0;

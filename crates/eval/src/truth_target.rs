@@ -1,12 +1,20 @@
-//! The ground-truth target of a frame without a ground-truth JSON (real sets such as mOSD): the
-//! paper's rule (eq. 14) applied to the true segmentation.
+//! The ground-truth target of a frame: the paper's rule (eq. 14) applied to the true
+//! segmentation, among the objects the detector could pick.
 //!
-//! Each object's visible points are back-projected with the intrinsics (eq. 3:
-//! x = (u − c_x) z / f_x, y = (v − c_y) z / f_y) from the measured depth of its scored pixels; the
-//! target is the object whose centroid c has the smallest ‖c‖₂, among objects with at least
-//! `min_object_px` scored pixels (ties: the lower object id). [`true_target`] also implements the
-//! alternative the paper's text describes ("closest to the camera optical axis",
-//! `target.rule = "optical_axis"` in the detector): the smallest √(x² + y²).
+//! Each object is a [`Candidate`]: its pixel count and its centroid c in the camera frame. The
+//! target is the candidate with the smallest ‖c‖₂ among those with at least `min_px` pixels
+//! (ties: the lower object index) — [`pick_target`]. `min_px` follows the detector configuration
+//! being scored (`exograsp_sim::min_target_px`: `target.min_cluster_points × cloud.decimation²`,
+//! the fewest pixels that can give a cluster the detector may choose), so the truth asks "which
+//! object would eq. 14 pick on a perfect segmentation, among those this detector can pick".
+//! [`pick_target`] also implements the alternative the paper's text describes ("closest to the
+//! camera optical axis", `target.rule = "optical_axis"` in the detector): the smallest
+//! √(x² + y²).
+//!
+//! Candidates come from the simulator's ground-truth JSON (`visible_px` and the noise-free
+//! `visible_centroid_mm`) or, without one (real sets such as mOSD), from the labels: scored pixels
+//! back-projected with the intrinsics (eq. 3: x = (u − c_x) z / f_x, y = (v − c_y) z / f_y) from
+//! their measured depth ([`label_candidates`]).
 
 use exograsp_core::config::TargetRule;
 use exograsp_core::{DepthImage, Intrinsics};
@@ -44,8 +52,48 @@ pub fn object_centroids_mm(
         .collect()
 }
 
-/// Eq. 14 on the true segmentation: index of the object with the nearest visible centroid among
-/// those with at least `min_object_px` scored pixels.
+/// One possible true target: an object's pixel count and centroid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Pixels of the object (the simulator's noise-free `visible_px`, else its scored pixels).
+    pub px: usize,
+    /// Centroid of those pixels' 3-D points, camera frame, mm (`None`: no pixel).
+    pub centroid_mm: Option<[f64; 3]>,
+}
+
+/// Candidates from the labels: each object's scored pixels and the centroid of their
+/// back-projected measured depth.
+pub fn label_candidates(
+    truth: &TruthImage,
+    depth: &DepthImage,
+    intrinsics: &Intrinsics,
+) -> Vec<Candidate> {
+    object_centroids_mm(truth, depth, intrinsics)
+        .into_iter()
+        .zip(&truth.object_px)
+        .map(|(centroid_mm, &px)| Candidate { px, centroid_mm })
+        .collect()
+}
+
+/// The true target by `rule` (see the module documentation): [`TargetRule::Norm`] minimises
+/// ‖c‖₂ (eq. 14), [`TargetRule::OpticalAxis`] minimises √(x² + y²), over candidates with at least
+/// `min_px` pixels (at least 1). Returns the candidate's index.
+pub fn pick_target(candidates: &[Candidate], rule: TargetRule, min_px: usize) -> Option<usize> {
+    let key = |c: [f64; 3]| match rule {
+        TargetRule::Norm => (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
+        TargetRule::OpticalAxis => c[0].hypot(c[1]),
+    };
+    candidates
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.px >= min_px.max(1))
+        .filter_map(|(j, c)| c.centroid_mm.map(|m| (j, key(m))))
+        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+        .map(|(j, _)| j)
+}
+
+/// Eq. 14 on the true segmentation from the labels alone: index of the object with the nearest
+/// visible centroid among those with at least `min_object_px` scored pixels.
 pub fn true_target_eq14(
     truth: &TruthImage,
     depth: &DepthImage,
@@ -55,9 +103,7 @@ pub fn true_target_eq14(
     true_target(truth, depth, intrinsics, min_object_px, TargetRule::Norm)
 }
 
-/// The true target by `rule`: [`TargetRule::Norm`] minimises ‖c‖₂ (eq. 14),
-/// [`TargetRule::OpticalAxis`] minimises √(x² + y²), over objects with at least `min_object_px`
-/// scored pixels.
+/// The true target by `rule` from the labels alone ([`label_candidates`], [`pick_target`]).
 pub fn true_target(
     truth: &TruthImage,
     depth: &DepthImage,
@@ -65,17 +111,11 @@ pub fn true_target(
     min_object_px: usize,
     rule: TargetRule,
 ) -> Option<usize> {
-    let key = |c: [f64; 3]| match rule {
-        TargetRule::Norm => (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
-        TargetRule::OpticalAxis => c[0].hypot(c[1]),
-    };
-    object_centroids_mm(truth, depth, intrinsics)
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| truth.object_px[*j] >= min_object_px.max(1))
-        .filter_map(|(j, c)| c.map(|c| (j, key(c))))
-        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
-        .map(|(j, _)| j)
+    pick_target(
+        &label_candidates(truth, depth, intrinsics),
+        rule,
+        min_object_px,
+    )
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use exograsp_core::config::TargetRule;
 use exograsp_core::{DetectConfig, Detector, NoClock};
 use exograsp_eval::loader::{list_sequences, load_sequence, load_set, LoadOptions};
 use exograsp_eval::{
@@ -17,7 +18,6 @@ fn opts(labels: LabelsOption) -> LoadOptions {
         labels,
         intrinsics: None,
         depth_unit_m: None,
-        min_object_px: 60,
     }
 }
 
@@ -61,10 +61,40 @@ fn sim_scenes_load_with_ground_truth_and_score() {
                 .unwrap(),
         )
         .unwrap();
-        // The truth's target is the JSON's target (by name).
-        let want = gt["target"]["name"].as_str();
-        let got = f.true_target.map(|j| f.objects[j].name.as_str());
-        assert_eq!(got, want, "{}", f.name);
+        // At the generator's threshold the recomputed targets are the JSON's (by name).
+        let name = |t: Option<usize>| t.map(|j| f.objects[j].name.as_str());
+        assert_eq!(
+            name(f.true_target(TargetRule::Norm, 60)),
+            gt["target"]["name"].as_str(),
+            "{}",
+            f.name
+        );
+        assert_eq!(
+            name(f.true_target(TargetRule::OpticalAxis, 60)),
+            gt["target_optical_axis"]["name"].as_str(),
+            "{}",
+            f.name
+        );
+        // Above the JSON target's visible pixels it is no candidate: the next nearest eligible
+        // object (by the JSON's numbers) becomes the target.
+        if let Some(t) = gt["target"]["name"].as_str() {
+            let objs = gt["objects"].as_array().unwrap();
+            let px = |o: &serde_json::Value| o["visible_px"].as_u64().unwrap() as usize;
+            let t_px = objs.iter().find(|o| o["name"] == t).map(px).unwrap();
+            let dist = |o: &serde_json::Value| {
+                let c = o["visible_centroid_mm"].as_array().unwrap();
+                c.iter()
+                    .map(|x| x.as_f64().unwrap().powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            let want = objs
+                .iter()
+                .filter(|o| px(o) > t_px)
+                .min_by(|a, b| dist(a).total_cmp(&dist(b)))
+                .and_then(|o| o["name"].as_str());
+            assert_eq!(name(f.true_target(TargetRule::Norm, t_px + 1)), want);
+        }
         // Every object named in the JSON is known, with its group.
         assert_eq!(f.objects.len(), gt["objects"].as_array().unwrap().len());
         // Pixel counts are those of the label image with depth (measured_px).

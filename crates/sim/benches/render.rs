@@ -1,9 +1,8 @@
 //! Frames per second of the scene generator: ray casting + sensor model of a 640×480 scene, and
 //! the same with writing the two PNGs and the ground-truth JSON.
 
-use exograsp_sim::{
-    d415_intrinsics, output, SceneConfig, ScenesSpec, SensorModel, DEFAULT_MIN_VISIBLE_PX,
-};
+use exograsp_core::DetectConfig;
+use exograsp_sim::{d415_intrinsics, min_target_px, output, SceneConfig, ScenesSpec, SensorModel};
 
 fn main() {
     divan::main();
@@ -14,7 +13,7 @@ fn spec() -> ScenesSpec {
         scene: SceneConfig::default(),
         sensor: SensorModel::d415(),
         intrinsics: d415_intrinsics(640, 480).expect("valid size"),
-        min_visible_px: DEFAULT_MIN_VISIBLE_PX,
+        min_visible_px: min_target_px(&DetectConfig::default()),
         seed: 1,
     }
 }

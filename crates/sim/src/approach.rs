@@ -46,7 +46,10 @@ pub struct ApproachConfig {
     pub sway_hz: Range,
     /// Grasp range τ, mm (eq. 15). Default 400 (the paper's banana grasping distance).
     pub grasp_range_mm: f64,
-    /// Number of other objects on the table. Default 1–4.
+    /// Number of other objects on the table (min, max). Default 0: the paper's protocol — a
+    /// researcher hands one object at a time, and Fig. 6 reconstructs each object alone. More
+    /// (e.g. 1–4) is a harder, cluttered variant, in which eq. 14 (nearest centroid) may pick a
+    /// distractor nearer the camera than the approached object in early frames.
     pub distractors: (usize, usize),
 }
 
@@ -65,7 +68,7 @@ impl Default for ApproachConfig {
             sway_mm: 15.0,
             sway_hz: Range::new(0.2, 0.6),
             grasp_range_mm: 400.0,
-            distractors: (1, 4),
+            distractors: (0, 0),
         }
     }
 }
@@ -336,6 +339,26 @@ mod tests {
             assert!(dist[99] * 1000.0 < cfg.grasp_range_mm, "{}", dist[99]);
             assert_eq!(seq.scene.objects[seq.approached_index].spec.name, name);
         }
+    }
+
+    #[test]
+    fn the_default_approach_has_one_object_and_distractors_are_an_option() {
+        let o = object_by_name("cup").unwrap();
+        let scene = SceneConfig::default();
+        let one =
+            approach_sequence(o, &scene, &ApproachConfig::default(), &mut Rng::new(4)).unwrap();
+        assert_eq!(one.scene.objects.len(), 1);
+        assert_eq!(one.approached_index, 0);
+        let cluttered = ApproachConfig {
+            distractors: (3, 3),
+            ..ApproachConfig::default()
+        };
+        let four = approach_sequence(o, &scene, &cluttered, &mut Rng::new(4)).unwrap();
+        assert_eq!(four.scene.objects.len(), 4);
+        assert_eq!(four.scene.objects[four.approached_index].spec.name, "cup");
+        let names: std::collections::BTreeSet<_> =
+            four.scene.objects.iter().map(|p| p.spec.name).collect();
+        assert_eq!(names.len(), 4, "distractors are distinct and not the cup");
     }
 
     #[test]

@@ -35,7 +35,7 @@ pub use catalogue::{object_by_name, object_set, Category, GraspType, ObjectSpec,
 pub use error::SimError;
 pub use scene::{generate_scene, Scene, SceneConfig};
 pub use sensor::{d415_intrinsics, SensorModel};
-pub use truth::{GroundTruth, DEFAULT_MIN_VISIBLE_PX};
+pub use truth::{min_target_px, GroundTruth, DEFAULT_MIN_VISIBLE_PX};
 
 use geometry::Pose;
 

@@ -2,7 +2,7 @@
 //! and the true target by the paper's rule (eq. 14) and by the optical-axis rule, computed on the
 //! true (noise-free) segmentation.
 
-use exograsp_core::{Intrinsics, Plane};
+use exograsp_core::{DetectConfig, Intrinsics, Plane};
 use serde::{Deserialize, Serialize};
 
 use crate::catalogue::{Category, GraspType};
@@ -10,10 +10,22 @@ use crate::geometry::{dot, Pose, Vec3};
 use crate::render::IdealFrame;
 use crate::scene::{Scene, LABEL_OBJECT0};
 
-/// Default minimum number of visible pixels for an object to be a target candidate: 480 px, the
-/// core's default `target.min_cluster_points` (30) times the pixels one point stands for at its
-/// default decimation (4 × 4).
-pub const DEFAULT_MIN_VISIBLE_PX: usize = 480;
+/// The fewest visible pixels an object needs to be a target candidate for a detector configured
+/// with `cfg`: `target.min_cluster_points × cloud.decimation²`. The detector keeps one point per
+/// `decimation × decimation` pixel block (eq. 3 with decimation) and never picks a cluster of
+/// fewer than `min_cluster_points` points as target, so an object covering fewer pixels cannot
+/// become its target; the ground truth applies eq. 14 among the objects that can. (Voxel
+/// downsampling, `cloud.voxel_mm > 0`, merges points further and is not modelled.)
+pub fn min_target_px(cfg: &DetectConfig) -> usize {
+    let d = cfg.cloud.decimation.max(1) as usize;
+    cfg.target.min_cluster_points.max(1).saturating_mul(d * d)
+}
+
+/// [`min_target_px`] of the detector's default configuration (30 points × 6² = 1080 px), for
+/// callers that need a constant; a unit test keeps it equal to
+/// `min_target_px(&DetectConfig::default())`. Prefer [`min_target_px`] with the configuration
+/// actually scored.
+pub const DEFAULT_MIN_VISIBLE_PX: usize = 1080;
 
 /// The camera pose in the world (z up, floor at z = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -50,7 +62,8 @@ pub struct ObjectTruth {
     pub visible_centroid_mm: Option<Vec3>,
     /// The object's geometric centre (bounding-box centre), camera frame, mm.
     pub centre_mm: Vec3,
-    /// Whether the object is a target candidate (`visible_px >= min_visible_px`).
+    /// Whether the object is a target candidate (`visible_px >= min_visible_px`, see
+    /// [`min_target_px`]).
     pub eligible: bool,
 }
 
@@ -117,7 +130,8 @@ pub struct GroundTruth {
     pub camera: CameraTruth,
     /// Table-top plane in the camera frame (mm; normal towards the camera).
     pub table_plane: Plane,
-    /// Minimum visible pixels for a target candidate.
+    /// Minimum visible pixels for a target candidate (default [`min_target_px`] of the
+    /// detector's default configuration).
     pub min_visible_px: usize,
     /// All objects of the scene, visible or not.
     pub objects: Vec<ObjectTruth>,
@@ -247,5 +261,25 @@ pub fn ground_truth(
         target,
         target_optical_axis,
         sequence: None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_eligibility_threshold_follows_the_detector_config() {
+        let cfg = DetectConfig::default();
+        assert_eq!(DEFAULT_MIN_VISIBLE_PX, min_target_px(&cfg));
+        let mut c = cfg.clone();
+        c.cloud.decimation = 4;
+        c.target.min_cluster_points = 30;
+        assert_eq!(min_target_px(&c), 480);
+        c.cloud.decimation = 1;
+        c.target.min_cluster_points = 20;
+        assert_eq!(min_target_px(&c), 20);
+        c.target.min_cluster_points = 0;
+        assert_eq!(min_target_px(&c), 1);
     }
 }

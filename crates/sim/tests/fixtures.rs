@@ -5,10 +5,11 @@
 
 use std::path::{Path, PathBuf};
 
+use exograsp_core::DetectConfig;
 use exograsp_sim::catalogue::{object_set, parse_object_list};
 use exograsp_sim::{
-    d415_intrinsics, output, ApproachConfig, ApproachSpec, SceneConfig, ScenesSpec, SensorModel,
-    DEFAULT_MIN_VISIBLE_PX,
+    d415_intrinsics, min_target_px, output, ApproachConfig, ApproachSpec, SceneConfig, ScenesSpec,
+    SensorModel,
 };
 
 fn fixtures() -> PathBuf {
@@ -24,7 +25,7 @@ fn scenes_spec() -> ScenesSpec {
         },
         sensor: SensorModel::d415(),
         intrinsics: d415_intrinsics(256, 192).unwrap(),
-        min_visible_px: DEFAULT_MIN_VISIBLE_PX,
+        min_visible_px: min_target_px(&DetectConfig::default()),
         seed: 2024,
     }
 }
@@ -43,7 +44,7 @@ fn approach_spec() -> ApproachSpec {
         approach: ApproachConfig::default(),
         sensor: SensorModel::ideal(),
         intrinsics: d415_intrinsics(96, 72).unwrap(),
-        min_visible_px: DEFAULT_MIN_VISIBLE_PX,
+        min_visible_px: min_target_px(&DetectConfig::default()),
         seed: 2024,
         approached: pool,
     }

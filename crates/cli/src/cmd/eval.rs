@@ -59,10 +59,14 @@ pub struct Common {
     /// Fraction of an object's pixels a cluster must hold to cover it (over-/under-segmentation).
     #[arg(long, default_value_t = 0.1, value_name = "FRACTION")]
     pub coverage: f64,
-    /// Fewest scored pixels of an evaluated object (and of an eq. 14 target candidate on sets
-    /// without ground-truth JSON).
+    /// Fewest scored pixels of an evaluated object (instance recall, over-/under-segmentation).
     #[arg(long, default_value_t = 480, value_name = "PX")]
     pub min_object_px: usize,
+    /// Fewest pixels of a true-target candidate (eq. 14 on the true segmentation). Default: what
+    /// the scored detector configuration can pick, target.min_cluster_points × cloud.decimation²
+    /// (1080 with the defaults), recomputed per --sweep setting.
+    #[arg(long, value_name = "PX")]
+    pub min_target_px: Option<usize>,
     /// Write the report as JSON to this file (refuses to replace a file unless --overwrite).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -189,7 +193,6 @@ fn load_options(c: &Common) -> anyhow::Result<LoadOptions> {
             None => None,
         },
         depth_unit_m: c.depth_unit,
-        min_object_px: c.min_object_px,
     })
 }
 
@@ -198,6 +201,7 @@ fn score_config(c: &Common) -> anyhow::Result<ScoreConfig> {
         iou_threshold: c.iou,
         coverage: c.coverage,
         min_object_px: c.min_object_px,
+        min_target_px: c.min_target_px,
     };
     s.validate()
         .map_err(|e| anyhow::anyhow!("--iou/--coverage: {e}"))?;

@@ -54,9 +54,12 @@ pub struct Common {
     /// Add a wall behind the table.
     #[arg(long)]
     wall: bool,
-    /// Minimum visible pixels of a ground-truth target candidate.
-    #[arg(long, default_value_t = exograsp_sim::DEFAULT_MIN_VISIBLE_PX)]
-    min_visible_px: usize,
+    /// Minimum visible pixels of a ground-truth target candidate (the `target` of NAME_gt.json).
+    /// Default: what the detector's default configuration can pick, target.min_cluster_points ×
+    /// cloud.decimation² (30 × 6² = 1080). `exograsp eval` recomputes the target for the
+    /// configuration it scores, so this only affects the JSON.
+    #[arg(long, value_name = "PX")]
+    min_visible_px: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -101,6 +104,37 @@ pub struct ApproachArgs {
     /// Grasp range τ of eq. 15, mm: every approach ends closer than this.
     #[arg(long, default_value_t = 400.0)]
     grasp_range_mm: f64,
+    /// Other objects on the table, N or MIN-MAX (drawn per sequence from --objects / --set).
+    /// Default 0: the paper's RSR protocol (one object handed to the participant at a time);
+    /// e.g. 1-4 for a harder, cluttered variant.
+    #[arg(long, default_value = "0", value_name = "N|MIN-MAX", value_parser = parse_distractors)]
+    distractors: (usize, usize),
+}
+
+/// Parses `N` or `MIN-MAX`.
+fn parse_distractors(s: &str) -> Result<(usize, usize), String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("expected N or MIN-MAX (whole numbers), got `{s}`"))
+    };
+    let (lo, hi) = match s.split_once('-') {
+        Some((a, b)) => (num(a)?, num(b)?),
+        None => {
+            let n = num(s)?;
+            (n, n)
+        }
+    };
+    if lo > hi {
+        return Err(format!("MIN must not exceed MAX, got `{s}`"));
+    }
+    Ok((lo, hi))
+}
+
+/// `--min-visible-px`, defaulting to what the detector's default configuration can pick.
+fn min_visible_px(c: &Common) -> usize {
+    c.min_visible_px
+        .unwrap_or_else(|| exograsp_sim::min_target_px(&exograsp_core::DetectConfig::default()))
 }
 
 /// Runs the subcommand.
@@ -176,7 +210,7 @@ fn scenes(a: ScenesArgs) -> anyhow::Result<ExitCode> {
         scene,
         sensor: sensor(c)?,
         intrinsics: d415_intrinsics(c.width, c.height).context("--width/--height")?,
-        min_visible_px: c.min_visible_px,
+        min_visible_px: min_visible_px(c),
         seed: c.seed,
     };
     let threads = threads(c)?;
@@ -215,11 +249,12 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         frames: a.frames,
         fps: a.fps,
         grasp_range_mm: a.grasp_range_mm,
+        distractors: a.distractors,
         ..ApproachConfig::default()
     };
     approach
         .validate()
-        .context("approach options (--frames, --fps, --grasp-range-mm)")?;
+        .context("approach options (--frames, --fps, --grasp-range-mm, --distractors)")?;
     let spec = ApproachSpec {
         scene: SceneConfig {
             wall: c.wall,
@@ -228,7 +263,7 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         approach,
         sensor: sensor(c)?,
         intrinsics: d415_intrinsics(c.width, c.height).context("--width/--height")?,
-        min_visible_px: c.min_visible_px,
+        min_visible_px: min_visible_px(c),
         seed: c.seed,
         approached,
     };

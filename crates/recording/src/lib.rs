@@ -11,12 +11,16 @@
 //! frame numbers and timestamps. A truncated or damaged file yields every frame before the damage,
 //! then an error naming the file; nothing here panics on any input.
 //!
-//! [`open_source`] parses the CLI's `--source` syntax (`bag:FILE`, `dir:PATH`, `realsense[:SERIAL]`).
+//! [`open_source`] parses the CLI's `--source` syntax (`bag:FILE`, `dir:PATH`,
+//! `realsense[:SERIAL][?key=value&…]`, `realsense-bag:FILE`). Live cameras and librealsense's
+//! own playback need the `realsense` feature ([`live`]); their supervision (timeouts,
+//! reconnection with backoff, duplicate dropping, rate) is pure and built in every build.
 #![deny(missing_docs)]
 
 pub mod bag;
 pub mod error;
 pub mod info;
+pub mod live;
 pub mod lz4;
 pub mod msg;
 pub mod ros1;
@@ -102,34 +106,82 @@ pub fn sniff(path: &Path) -> Result<Format, RecordingError> {
 
 /// Opens a depth source from the CLI's `--source` syntax:
 ///
-/// - `bag:FILE` — a RealSense recording, `.bag` or `.db3` (told apart by content);
+/// - `bag:FILE` — a RealSense recording, `.bag` or `.db3` (told apart by content), read in pure
+///   Rust;
 /// - `dir:PATH` — a frame folder (`exograsp_io`'s folder reader);
-/// - `realsense` or `realsense:SERIAL` — a live camera (needs the `realsense` feature).
+/// - `realsense`, `realsense:SERIAL`, `realsense[:SERIAL]?key=value&…` — a live camera (options
+///   in [`live::spec`]: `width`, `height`, `fps`, `rate`, `timeout_ms`, `reset`, `reconnect`);
+/// - `realsense-bag:FILE` — a recording played by librealsense's own playback device.
+///
+/// The last two need the `realsense` feature; without it they are a clear error (after the
+/// options have been checked).
 pub fn open_source(spec: &str) -> Result<Box<dyn DepthSource>, SourceError> {
-    let fail = |origin: &str, message: String| SourceError {
-        origin: origin.to_string(),
+    let fail = |message: String| SourceError {
+        origin: spec.to_string(),
         message,
         recoverable: false,
     };
+    if let Some(file) = spec.strip_prefix("realsense-bag:") {
+        if file.is_empty() {
+            return Err(fail("expected `realsense-bag:FILE`".into()));
+        }
+        return open_playback(Path::new(file)).map_err(|e| fail(e.message));
+    }
+    if let Some(rest) = spec.strip_prefix("realsense") {
+        if rest.is_empty() || rest.starts_with(':') || rest.starts_with('?') {
+            let camera = live::spec::CameraSpec::parse_suffix(rest).map_err(|e| fail(e.0))?;
+            return open_camera(camera);
+        }
+    }
     let (kind, arg) = spec.split_once(':').unwrap_or((spec, ""));
     match kind {
         "bag" if !arg.is_empty() => Ok(Box::new(Recording::open(arg)?)),
         "dir" if !arg.is_empty() => {
             let folder = exograsp_io::folder::FolderSource::open(arg, Default::default())
-                .map_err(|e| fail(spec, e.to_string()))?;
+                .map_err(|e| fail(e.to_string()))?;
             Ok(Box::new(folder))
         }
-        "realsense" => Err(fail(
-            spec,
-            "live RealSense cameras need exograsp built with the `realsense` feature; this \
-             binary was built without the `realsense` feature"
-                .into(),
-        )),
         _ => Err(fail(
-            spec,
             "unknown source: expected `bag:FILE` (a RealSense .bag or .db3), `dir:PATH` (a frame \
-             folder) or `realsense[:SERIAL]`"
+             folder), `realsense[:SERIAL][?key=value&…]` (a live camera) or `realsense-bag:FILE` \
+             (librealsense playback)"
                 .into(),
         )),
     }
+}
+
+#[cfg(feature = "realsense")]
+fn open_camera(spec: live::spec::CameraSpec) -> Result<Box<dyn DepthSource>, SourceError> {
+    Ok(Box::new(live::librealsense::open_camera(spec)?))
+}
+
+#[cfg(feature = "realsense")]
+fn open_playback(path: &Path) -> Result<Box<dyn DepthSource>, SourceError> {
+    Ok(Box::new(live::librealsense::open_playback(path)?))
+}
+
+#[cfg(not(feature = "realsense"))]
+const NO_FEATURE: &str = "this binary was built without the `realsense` feature; rebuild with \
+     `cargo build --release -p exograsp --features realsense` (needs librealsense2, see \
+     docs/realsense.md), or read recordings in pure Rust with `bag:FILE`";
+
+#[cfg(not(feature = "realsense"))]
+fn open_camera(spec: live::spec::CameraSpec) -> Result<Box<dyn DepthSource>, SourceError> {
+    Err(SourceError {
+        origin: match spec.serial {
+            Some(s) => format!("realsense:{s}"),
+            None => "realsense".into(),
+        },
+        message: format!("live RealSense cameras need librealsense: {NO_FEATURE}"),
+        recoverable: false,
+    })
+}
+
+#[cfg(not(feature = "realsense"))]
+fn open_playback(_path: &Path) -> Result<Box<dyn DepthSource>, SourceError> {
+    Err(SourceError {
+        origin: String::new(),
+        message: format!("librealsense playback: {NO_FEATURE}"),
+        recoverable: false,
+    })
 }

@@ -121,15 +121,32 @@ fn open_source_reads_both_formats() {
     }
 }
 
+#[cfg(not(feature = "realsense"))]
 #[test]
-fn open_source_errors_are_clear() {
+fn realsense_without_the_feature_is_a_clear_error() {
     let e = open_source("realsense").err().unwrap();
     assert!(
         e.message.contains("built without the `realsense` feature"),
         "{e}"
     );
-    let e = open_source("realsense:123456").err().unwrap();
+    let e = open_source("realsense:123456?fps=90").err().unwrap();
     assert!(e.message.contains("`realsense` feature"), "{e}");
+    assert_eq!(e.origin, "realsense:123456");
+    let e = open_source("realsense-bag:x.bag").err().unwrap();
+    assert!(e.message.contains("`realsense` feature"), "{e}");
+}
+
+#[test]
+fn open_source_errors_are_clear() {
+    // camera options are checked in every build, before any camera is looked for
+    let e = open_source("realsense?fps=fast").err().unwrap();
+    assert!(e.message.contains("fps to be a whole number"), "{e}");
+    let e = open_source("realsense:1?exposure=3").err().unwrap();
+    assert!(e.message.contains("unknown option `exposure`"), "{e}");
+    let e = open_source("realsense-bag:").err().unwrap();
+    assert!(e.message.contains("realsense-bag:FILE"), "{e}");
+    let e = open_source("realsensex").err().unwrap();
+    assert!(e.message.contains("unknown source"), "{e}");
     let e = open_source("camera:0").err().unwrap();
     assert!(e.message.contains("bag:FILE"), "{e}");
     let e = open_source("bag:/nonexistent/x.bag").err().unwrap();

@@ -50,6 +50,10 @@ pub struct FrameRecord {
     pub timing_ms: StageTimes,
     /// The score.
     pub score: FrameScore,
+    /// Per object (by index): the quantity the target rule minimises on the true segmentation
+    /// (‖c‖₂ for eq. 14, √(x² + y²) for the optical-axis rule), mm; `None` when unknown. Empty
+    /// when not computed.
+    pub rule_distance_mm: Vec<Option<f64>>,
 }
 
 /// Mean of `x` (`None` when empty).
@@ -203,6 +207,11 @@ pub struct FrameRow {
     pub target_on: Option<String>,
     /// IoU of the target cluster with the true target.
     pub target_iou: Option<f64>,
+    /// When the target cluster lies on another object than the true target: how much farther
+    /// that object is than the true target by the rule's distance on the true segmentation, mm
+    /// (near 0: a near-tie the detector's own centroid estimates can flip; negative when that
+    /// object is no target candidate, having too few pixels).
+    pub margin_mm: Option<f64>,
     /// Outcome.
     pub outcome: TargetOutcome,
     /// Plane IoU.
@@ -325,13 +334,19 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
         stage_sum.dbscan += t.dbscan;
         stage_sum.scene += t.scene;
         stage_sum.total += t.total;
-        let target_on = s.target.cluster.and_then(|k| {
+        let target_on_index = s.target.cluster.and_then(|k| {
             s.objects
                 .iter()
                 .filter(|o| o.best_cluster == Some(k) && o.best_iou > 0.0)
                 .max_by(|a, b| a.best_iou.total_cmp(&b.best_iou))
-                .map(|o| meta(o.object).name.clone())
+                .map(|o| o.object)
         });
+        let target_on = target_on_index.map(|j| meta(j).name.clone());
+        let dist = |j: usize| r.rule_distance_mm.get(j).copied().flatten();
+        let margin_mm = match (target_on_index, s.target.true_object) {
+            (Some(on), Some(t)) if on != t => dist(on).zip(dist(t)).map(|(a, b)| a - b),
+            _ => None,
+        };
         frames.push(FrameRow {
             frame: r.frame.clone(),
             status: r.status,
@@ -339,6 +354,7 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             target_cluster: s.target.cluster,
             target_on,
             target_iou: s.target.iou,
+            margin_mm,
             outcome: s.target.outcome,
             plane_iou: s.plane_iou,
             objects_evaluated: f_eval,
@@ -454,7 +470,41 @@ mod tests {
                 ..StageTimes::default()
             },
             score: score_frame(pred, &t, target, true_obj, &cfg).unwrap(),
+            // Object j at 500 + 7.5·j mm.
+            rule_distance_mm: (0..names.len())
+                .map(|j| Some(500.0 + 7.5 * j as f64))
+                .collect(),
         }
+    }
+
+    #[test]
+    fn a_wrong_object_reports_its_margin_over_the_true_target() {
+        use Group::*;
+        // True target banana (obj 0, 500 mm); the target cluster 1 lies on cup (obj 1, 507.5 mm).
+        let f = record(
+            "f",
+            &[10, 10, 1, 11, 11],
+            &[3, 3, 1, 4, 4],
+            Some(1),
+            Some(0),
+            &[("banana", Seen), ("cup", Unseen)],
+            1.0,
+        );
+        let r = accuracy_report(&[f]);
+        assert_eq!(r.frames[0].outcome, TargetOutcome::OtherObject);
+        assert_eq!(r.frames[0].target_on.as_deref(), Some("cup"));
+        assert_eq!(r.frames[0].margin_mm, Some(7.5));
+        // Correct targets have no margin.
+        let g = record(
+            "g",
+            &[10, 10, 1, 11, 11],
+            &[3, 3, 1, 4, 4],
+            Some(1),
+            Some(1),
+            &[("banana", Seen), ("cup", Unseen)],
+            1.0,
+        );
+        assert_eq!(accuracy_report(&[g]).frames[0].margin_mm, None);
     }
 
     #[test]

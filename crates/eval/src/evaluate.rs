@@ -51,6 +51,7 @@ fn detect_and_score(
         status: d.status,
         timing_ms: d.timing_ms,
         score,
+        rule_distance_mm: frame.rule_distances_mm(det.config().target.rule),
     })
 }
 

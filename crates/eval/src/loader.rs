@@ -29,7 +29,7 @@ use serde_json::Value;
 use crate::aggregate::{Group, ObjectMeta};
 use crate::convention::{LabelConvention, TruthImage};
 use crate::error::EvalError;
-use crate::truth_target::{label_candidates, pick_target, Candidate};
+use crate::truth_target::{label_candidates, pick_target, rule_distance_mm, Candidate};
 
 /// `--labels`: the convention, or automatic choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -101,6 +101,14 @@ impl LabelledFrame {
     /// ([`pick_target`]).
     pub fn true_target(&self, rule: TargetRule, min_px: usize) -> Option<usize> {
         pick_target(&self.candidates, rule, min_px)
+    }
+
+    /// Per object, the distance `rule` minimises ([`rule_distance_mm`]) of its true centroid.
+    pub fn rule_distances_mm(&self, rule: TargetRule) -> Vec<Option<f64>> {
+        self.candidates
+            .iter()
+            .map(|c| c.centroid_mm.map(|m| rule_distance_mm(m, rule)))
+            .collect()
     }
 }
 

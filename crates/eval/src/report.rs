@@ -135,12 +135,14 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
         for f in failures.iter().take(max_failures) {
             let _ = writeln!(
                 out,
-                "  {:<24} true {:<16} {:<15} on {:<16} IoU {}  status {:?}",
+                "  {:<24} true {:<16} {:<15} on {:<16} IoU {}  margin {}  status {:?}",
                 f.frame,
                 f.true_target.as_deref().unwrap_or("-"),
                 f.outcome.name(),
                 f.target_on.as_deref().unwrap_or("-"),
                 f3(f.target_iou),
+                f.margin_mm
+                    .map_or_else(|| "-".to_string(), |m| format!("{m:.1} mm")),
                 f.status
             );
         }

@@ -75,14 +75,19 @@ pub fn label_candidates(
         .collect()
 }
 
+/// The distance `rule` minimises for a centroid `c` (mm): ‖c‖₂ (eq. 14) or √(x² + y²).
+pub fn rule_distance_mm(c: [f64; 3], rule: TargetRule) -> f64 {
+    match rule {
+        TargetRule::Norm => (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
+        TargetRule::OpticalAxis => c[0].hypot(c[1]),
+    }
+}
+
 /// The true target by `rule` (see the module documentation): [`TargetRule::Norm`] minimises
 /// ‖c‖₂ (eq. 14), [`TargetRule::OpticalAxis`] minimises √(x² + y²), over candidates with at least
 /// `min_px` pixels (at least 1). Returns the candidate's index.
 pub fn pick_target(candidates: &[Candidate], rule: TargetRule, min_px: usize) -> Option<usize> {
-    let key = |c: [f64; 3]| match rule {
-        TargetRule::Norm => (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt(),
-        TargetRule::OpticalAxis => c[0].hypot(c[1]),
-    };
+    let key = |c: [f64; 3]| rule_distance_mm(c, rule);
     candidates
         .iter()
         .enumerate()

@@ -56,7 +56,7 @@ fn load(name: &str) -> DepthImage {
     DepthImage::new(info.width, info.height, 0.001, data).expect("depth")
 }
 
-/// Full pipeline, default configuration (decimation 4), one frame per iteration.
+/// Full pipeline, default configuration (decimation 6), one frame per iteration.
 #[divan::bench(args = FRAMES)]
 fn detect_default(bencher: divan::Bencher, name: &str) {
     let depth = load(name);
@@ -84,6 +84,17 @@ fn stage_cloud(bencher: divan::Bencher) {
     let cfg = DetectConfig::default();
     let mut cloud = PointCloud::default();
     bencher.bench_local(|| cloud.build(&depth, &intr, &cfg.cloud));
+}
+
+/// Part of stage 2: the ε-grid alone (cell keys, radix sort, neighbourhood runs).
+#[divan::bench]
+fn stage_grid_build(bencher: divan::Bencher) {
+    let depth = load(FRAMES[0]);
+    let cfg = DetectConfig::default();
+    let mut cloud = PointCloud::default();
+    cloud.build(&depth, &intrinsics(), &cfg.cloud);
+    let mut grid = Grid::default();
+    bencher.bench_local(|| grid.build(&cloud.x, &cloud.y, &cloud.z, cfg.density.epsilon_mm as f32));
 }
 
 /// Stage 2 alone: grid + exact densities + confidence order.

@@ -59,14 +59,27 @@ fn main() {
             cx: f[2],
             cy: f[3],
         };
+        // Fastest of `PROBE_REPS` runs (default 5), per stage: robust on a shared machine.
+        let reps: usize = std::env::var("PROBE_REPS").map_or(5, |r| r.parse().unwrap());
         let mut best = f64::INFINITY;
         let mut d = None;
-        for _ in 0..5 {
+        let mut fastest = [f64::INFINITY; 6];
+        for _ in 0..reps {
             let r = det.detect(&depth, &intr, &mut clock).unwrap();
             best = best.min(r.timing_ms.total);
+            let t = &r.timing_ms;
+            for (f, v) in fastest
+                .iter_mut()
+                .zip([t.cloud, t.density, t.prosac, t.residual, t.dbscan, t.scene])
+            {
+                *f = f.min(v);
+            }
             d = Some(r);
         }
-        let d = d.unwrap();
+        let mut d = d.unwrap();
+        let t = &mut d.timing_ms;
+        [t.cloud, t.density, t.prosac, t.residual, t.dbscan, t.scene] = fastest;
+        t.total = best;
         let name = std::path::Path::new(path)
             .file_name()
             .unwrap()

@@ -27,9 +27,17 @@ pub enum PointKind {
 }
 
 /// DBSCAN with reusable buffers.
+///
+/// The work is done in the grid's position space (points grouped by cell, coordinates
+/// contiguous), and the results are mapped back to point indices at the end.
 #[derive(Debug, Default, Clone)]
 pub struct Dbscan {
     grid: Grid,
+    /// Per grid position: min(|N_ε|, μ), core flag, cluster.
+    count_pos: Vec<u32>,
+    core_pos: Vec<bool>,
+    label_pos: Vec<i32>,
+    /// Per point: min(|N_ε|, μ) and cluster (the results).
     counts: Vec<u32>,
     labels: Vec<i32>,
     queue: Vec<u32>,
@@ -41,47 +49,60 @@ impl Dbscan {
     /// Clusters the points (x, y, z) (mm) with radius `epsilon_mm` and minimum points `mu`;
     /// returns the number of clusters K. Labels are then in [`Dbscan::labels`].
     pub fn run(&mut self, x: &[f32], y: &[f32], z: &[f32], epsilon_mm: f32, mu: usize) -> usize {
-        let n = x.len();
-        self.mu = mu;
         self.grid.build(x, y, z, epsilon_mm);
+        let grid = &self.grid;
+        let n = grid.len();
+        self.mu = mu;
         let mu32 = mu.min(u32::MAX as usize) as u32;
+        let eps2 = grid.epsilon2_mm2();
+        let order = grid.order();
+        let starts = grid.cell_starts();
+        let (xs, ys, zs) = grid.coords();
+        let cells = grid.cells();
         // Only "|N_ε| ≥ μ?" matters: counting stops at μ.
-        self.grid.neighbour_counts_capped(&mut self.counts, mu32);
-        self.labels.clear();
-        self.labels.resize(n, UNSET);
+        grid.neighbour_counts_capped_by_position(&mut self.count_pos, mu32);
+        self.core_pos.clear();
+        self.core_pos
+            .extend(self.count_pos.iter().map(|&c| c >= mu32));
+        self.label_pos.clear();
+        self.label_pos.resize(n, UNSET);
         // Unlabelled core points left in each cell: cells with none are skipped in the expansion.
         self.remaining.clear();
-        self.remaining.resize(self.grid.cells(), 0);
-        for i in 0..n {
-            if self.counts[i] >= mu32 {
-                self.remaining[self.grid.cell_of(i)] += 1;
-            }
-        }
+        self.remaining.extend((0..cells).map(|c| {
+            self.core_pos[starts[c] as usize..starts[c + 1] as usize]
+                .iter()
+                .filter(|&&k| k)
+                .count() as u32
+        }));
+        let within = |a: usize, b: usize| {
+            let (dx, dy, dz) = (xs[a] - xs[b], ys[a] - ys[b], zs[a] - zs[b]);
+            dx * dx + dy * dy + dz * dz <= eps2
+        };
+        let cell_at = grid.cell_of_position();
+        // Seeds in ascending point index, so cluster ids follow each cluster's lowest-index
+        // core point.
         let mut k = 0i32;
-        for i in 0..n {
-            if self.counts[i] < mu32 || self.labels[i] != UNSET {
+        for &seed in grid.positions() {
+            let seed = seed as usize;
+            if !self.core_pos[seed] || self.label_pos[seed] != UNSET {
                 continue;
             }
-            self.labels[i] = k;
-            self.remaining[self.grid.cell_of(i)] -= 1;
+            self.label_pos[seed] = k;
+            self.remaining[cell_at[seed] as usize] -= 1;
             self.queue.clear();
-            self.queue.push(i as u32);
+            self.queue.push(seed as u32);
             while let Some(q) = self.queue.pop() {
                 let q = q as usize;
-                for &(c0, c1) in self.grid.cell_runs(self.grid.cell_of(q)) {
+                for &(c0, c1) in grid.cell_runs(cell_at[q] as usize) {
                     for d in c0 as usize..c1 as usize {
                         if self.remaining[d] == 0 {
                             continue;
                         }
-                        for &j in self.grid.cell_points(d) {
-                            let j = j as usize;
-                            if self.counts[j] >= mu32
-                                && self.labels[j] == UNSET
-                                && self.grid.within(q, j)
-                            {
-                                self.labels[j] = k;
+                        for b in starts[d] as usize..starts[d + 1] as usize {
+                            if self.core_pos[b] && self.label_pos[b] == UNSET && within(q, b) {
+                                self.label_pos[b] = k;
                                 self.remaining[d] -= 1;
-                                self.queue.push(j as u32);
+                                self.queue.push(b as u32);
                             }
                         }
                     }
@@ -89,27 +110,38 @@ impl Dbscan {
             }
             k += 1;
         }
-        // Border points: the cluster of the nearest core point within ε.
-        for i in 0..n {
-            if self.labels[i] != UNSET {
-                continue;
-            }
-            let (px, py, pz) = (x[i], y[i], z[i]);
-            let mut best = (f32::INFINITY, usize::MAX, NOISE);
-            let e2 = epsilon_mm * epsilon_mm;
-            for &(c0, c1) in self.grid.cell_runs(self.grid.cell_of(i)) {
-                for &j in self.grid.cell_points_range(c0 as usize, c1 as usize) {
-                    let j = j as usize;
-                    if self.counts[j] < mu32 {
-                        continue;
-                    }
-                    let dd = (x[j] - px).powi(2) + (y[j] - py).powi(2) + (z[j] - pz).powi(2);
-                    if dd <= e2 && (dd < best.0 || (dd == best.0 && j < best.1)) {
-                        best = (dd, j, self.labels[j]);
+        // Border points: the cluster of the nearest core point within ε (ties: lower index).
+        for c in 0..cells {
+            let runs = grid.cell_runs(c);
+            for a in starts[c] as usize..starts[c + 1] as usize {
+                if self.label_pos[a] != UNSET {
+                    continue;
+                }
+                let mut best = (f32::INFINITY, u32::MAX, NOISE);
+                for &(c0, c1) in runs {
+                    for b in starts[c0 as usize] as usize..starts[c1 as usize] as usize {
+                        if !self.core_pos[b] {
+                            continue;
+                        }
+                        let (dx, dy, dz) = (xs[b] - xs[a], ys[b] - ys[a], zs[b] - zs[a]);
+                        let dd = dx * dx + dy * dy + dz * dz;
+                        let j = order[b];
+                        if dd <= eps2 && (dd < best.0 || (dd == best.0 && j < best.1)) {
+                            best = (dd, j, self.label_pos[b]);
+                        }
                     }
                 }
+                self.label_pos[a] = best.2;
             }
-            self.labels[i] = best.2;
+        }
+        // Back to point indices.
+        self.labels.clear();
+        self.labels.resize(n, NOISE);
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        for (p, &i) in order.iter().enumerate() {
+            self.labels[i as usize] = self.label_pos[p];
+            self.counts[i as usize] = self.count_pos[p];
         }
         k as usize
     }

@@ -13,10 +13,10 @@ pub const NONE: u32 = u32::MAX;
 #[derive(Debug, Default, Clone)]
 pub struct Grid {
     eps2: f32,
-    /// Cell id of each cell's (ix, iy, iz), open-addressing table keyed by packed coordinates.
-    table_keys: Vec<u64>,
-    table_vals: Vec<u32>,
-    /// Packed coordinates of each cell, in first-seen order.
+    /// Bit offsets of iy and iz in a packed cell key (ix occupies the low `shift_y` bits).
+    shift_y: u32,
+    shift_z: u32,
+    /// Packed coordinates of each cell, ascending (x fastest, then y, then z).
     cell_keys: Vec<u64>,
     /// Start of each cell's points in `order` (len = cells + 1).
     cell_start: Vec<u32>,
@@ -26,8 +26,8 @@ pub struct Grid {
     xs: Vec<f32>,
     ys: Vec<f32>,
     zs: Vec<f32>,
-    /// Cell of each point (indexed by point).
-    point_cell: Vec<u32>,
+    /// Cell of each grid position.
+    pos_cell: Vec<u32>,
     /// Position of each point in `order` (indexed by point).
     point_pos: Vec<u32>,
     /// For each cell, 9 runs (first cell, end cell) of consecutive cells covering its 27
@@ -35,30 +35,29 @@ pub struct Grid {
     runs: Vec<[(u32, u32); 9]>,
     /// Scratch buffers reused across builds.
     scratch: Vec<u32>,
-    perm: Vec<u32>,
-    keys_scratch: Vec<u64>,
-    counts_scratch: Vec<u32>,
+    keys: Vec<u64>,
+    keys_tmp: Vec<u64>,
+    idx_tmp: Vec<u32>,
+    histogram: Vec<u32>,
 }
 
-const BITS: u32 = 21;
-const MASK: u64 = (1 << BITS) - 1;
+/// Largest number of cells along one axis (coordinates are packed in at most 21 bits each).
+const MAX_CELLS_PER_AXIS: u64 = 1 << 21;
+/// Bits per pass of the radix sort of cell keys.
+const RADIX_BITS: u32 = 11;
 
+/// Bits needed to hold the values 0..n (n ≥ 1).
 #[inline]
-fn pack(ix: u64, iy: u64, iz: u64) -> u64 {
-    (iz << (2 * BITS)) | (iy << BITS) | ix
-}
-
-#[inline]
-fn hash(key: u64) -> u64 {
-    // Fibonacci hashing: good spread of packed integer keys.
-    key.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+fn bits_for(n: u64) -> u32 {
+    64 - (n.max(2) - 1).leading_zeros()
 }
 
 impl Grid {
     /// Rebuilds the grid over the points `(x[i], y[i], z[i])` (mm) with radius `epsilon_mm`.
     ///
     /// Points are binned relative to their bounding box, offset by one cell so that every
-    /// neighbour coordinate is non-negative.
+    /// neighbour coordinate is non-negative, and grouped by cell with a stable radix sort of
+    /// their packed cell keys (so points stay in ascending index order within a cell).
     pub fn build(&mut self, x: &[f32], y: &[f32], z: &[f32], epsilon_mm: f32) {
         let n = x.len();
         debug_assert!(y.len() == n && z.len() == n);
@@ -69,142 +68,128 @@ impl Grid {
         self.xs.clear();
         self.ys.clear();
         self.zs.clear();
-        self.point_cell.clear();
+        self.pos_cell.clear();
         self.point_pos.clear();
         self.runs.clear();
         if n == 0 {
-            self.table_keys.clear();
-            self.table_vals.clear();
             return;
         }
         let (mut minx, mut miny, mut minz) = (f32::INFINITY, f32::INFINITY, f32::INFINITY);
+        let (mut maxx, mut maxy, mut maxz) =
+            (f32::NEG_INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY);
         for i in 0..n {
             minx = minx.min(x[i]);
             miny = miny.min(y[i]);
             minz = minz.min(z[i]);
+            maxx = maxx.max(x[i]);
+            maxy = maxy.max(y[i]);
+            maxz = maxz.max(z[i]);
         }
         let inv = 1.0 / epsilon_mm;
-        // Table sized for up to n cells at load <= 0.5.
-        let cap = (2 * n).next_power_of_two().max(16);
-        self.table_keys.clear();
-        self.table_keys.resize(cap, u64::MAX);
-        self.table_vals.clear();
-        self.table_vals.resize(cap, NONE);
-        let shift = 64 - cap.trailing_zeros();
-        let mut counts: Vec<u32> = std::mem::take(&mut self.counts_scratch);
-        counts.clear();
-        self.point_cell.reserve(n);
-        for i in 0..n {
-            let ix = (((x[i] - minx) * inv) as u64 + 1).min(MASK - 1);
-            let iy = (((y[i] - miny) * inv) as u64 + 1).min(MASK - 1);
-            let iz = (((z[i] - minz) * inv) as u64 + 1).min(MASK - 1);
-            let key = pack(ix, iy, iz);
-            let cell = self.insert(key, shift, &mut counts);
-            self.point_cell.push(cell);
-        }
-        // Renumber cells in key order (x fastest), so the three cells (ix − 1 .. ix + 1) of a row
-        // are adjacent in memory and a neighbourhood is 9 contiguous runs.
-        let cells = self.cell_keys.len();
-        let mut perm = std::mem::take(&mut self.perm);
-        perm.clear();
-        perm.extend(0..cells as u32);
-        perm.sort_unstable_by_key(|&c| self.cell_keys[c as usize]);
-        let mut rank = std::mem::take(&mut self.scratch);
-        rank.clear();
-        rank.resize(cells, 0);
-        for (new, &old) in perm.iter().enumerate() {
-            rank[old as usize] = new as u32;
-        }
-        for v in self.table_vals.iter_mut() {
-            if *v != NONE {
-                *v = rank[*v as usize];
-            }
-        }
-        for c in self.point_cell.iter_mut() {
-            *c = rank[*c as usize];
-        }
-        let mut start = std::mem::take(&mut self.cell_start);
-        start.clear();
-        start.extend(perm.iter().map(|&old| counts[old as usize]));
-        self.counts_scratch = counts;
-        let mut sorted_keys = std::mem::take(&mut self.keys_scratch);
-        sorted_keys.clear();
-        sorted_keys.extend(perm.iter().map(|&old| self.cell_keys[old as usize]));
-        self.keys_scratch = std::mem::replace(&mut self.cell_keys, sorted_keys);
-        self.perm = perm;
-        // Prefix sums → cell_start; scatter points (stable, so ascending within a cell).
-        let mut acc = 0u32;
-        for c in start.iter_mut() {
-            let k = *c;
-            *c = acc;
-            acc += k;
-        }
-        start.push(acc);
-        self.order.resize(n, 0);
-        let mut fill = rank;
-        fill.clear();
-        fill.extend_from_slice(&start[..cells]);
-        self.point_pos.clear();
+        // Cells along an axis: the span, plus the offset of one cell below and one above, so
+        // that ix − 1 and ix + 1 of every occupied cell are representable.
+        let axis = |lo: f32, hi: f32| (((hi - lo) * inv) as u64 + 3).min(MAX_CELLS_PER_AXIS);
+        let (nx, ny, nz) = (axis(minx, maxx), axis(miny, maxy), axis(minz, maxz));
+        let (bx, by, bz) = (bits_for(nx), bits_for(ny), bits_for(nz));
+        self.shift_y = bx;
+        self.shift_z = bx + by;
+        let (sy, sz) = (self.shift_y, self.shift_z);
+        // (v − lo)·inv ≥ 0, so the conversion is through u32 (cheap; u64 from f32 is not).
+        let cell =
+            |v: f32, lo: f32, cells: u64| (((v - lo) * inv) as u32 as u64 + 1).min(cells - 2);
+        self.keys.clear();
+        self.keys.extend((0..n).map(|i| {
+            (cell(z[i], minz, nz) << sz) | (cell(y[i], miny, ny) << sy) | cell(x[i], minx, nx)
+        }));
+        self.order.extend(0..n as u32);
+        self.radix_sort(bx + by + bz);
+        // Cells are the runs of equal keys; points are already grouped and key-ordered.
+        self.pos_cell.reserve(n);
         self.point_pos.resize(n, 0);
-        for (i, &c) in self.point_cell.iter().enumerate() {
-            let slot = &mut fill[c as usize];
-            self.order[*slot as usize] = i as u32;
-            self.point_pos[i] = *slot;
-            *slot += 1;
+        let mut prev = u64::MAX;
+        for (pos, (&key, &i)) in self.keys.iter().zip(&self.order).enumerate() {
+            if key != prev {
+                self.cell_keys.push(key);
+                self.cell_start.push(pos as u32);
+                prev = key;
+            }
+            self.pos_cell.push((self.cell_keys.len() - 1) as u32);
+            self.point_pos[i as usize] = pos as u32;
         }
-        self.scratch = fill;
-        self.cell_start = start;
+        let cells = self.cell_keys.len();
+        self.cell_start.push(n as u32);
         self.xs.extend(self.order.iter().map(|&i| x[i as usize]));
         self.ys.extend(self.order.iter().map(|&i| y[i as usize]));
         self.zs.extend(self.order.iter().map(|&i| z[i as usize]));
-        // Neighbourhood runs by a sweep: for each row offset (dy, dz) the wanted key range
-        // [key − 1 + offset, key + 1 + offset] grows with the cell's key, so one pointer per row
-        // walks the sorted keys once.
-        self.runs.reserve(cells);
+        // Neighbourhood runs. For each row offset r, the wanted key range of cell c is
+        // [lo_c, lo_c + 2] (cells ix − 1 ..= ix + 1 of row (iy + dy − 1, iz + dz − 1)), and lo_c
+        // grows with c: the first cell with key ≥ lo_c, for every c, is a merge of two sorted
+        // lists, done without data-dependent branches (which mispredict on these short runs).
+        // The run then holds the next 0–3 cells whose keys are ≤ lo_c + 2 (keys are distinct).
+        self.runs.resize(cells, [(0, 0); 9]);
+        // Three sentinels above every key, so the merge and the run ends need no bounds tests.
+        self.cell_keys.extend([u64::MAX; 3]);
         let keys = &self.cell_keys;
-        let mut ptr = [0usize; 9];
-        for c in 0..cells {
-            let key = keys[c];
-            let mut runs = [(0u32, 0u32); 9];
-            for (r, p) in ptr.iter_mut().enumerate() {
-                let (dy, dz) = ((r % 3) as u64, (r / 3) as u64);
-                // pack(ix − 1, iy + dy − 1, iz + dz − 1); coordinates are ≥ 1, so no borrow.
-                let lo =
-                    (key + (dy << BITS) + (dz << (2 * BITS))) - 1 - (1 << BITS) - (1 << (2 * BITS));
-                let hi = lo + 2;
-                while *p < cells && keys[*p] < lo {
-                    *p += 1;
-                }
-                let mut q = *p;
-                while q < cells && keys[q] <= hi {
-                    q += 1;
-                }
-                runs[r] = (*p as u32, q as u32);
+        // lo_c = key_c + offset_r − base; coordinates are ≥ 1, so key_c ≥ base and the wrapping
+        // sum is the true, non-negative key.
+        let base = 1 + (1u64 << sy) + (1u64 << sz);
+        for r in 0..9 {
+            let offset = (((r as u64 % 3) << sy) + ((r as u64 / 3) << sz)).wrapping_sub(base);
+            let (mut i, mut j) = (0usize, 0usize);
+            while j < cells {
+                let advance = keys[i] < keys[j].wrapping_add(offset);
+                self.runs[j][r].0 = i as u32;
+                i += advance as usize;
+                j += !advance as usize;
             }
-            self.runs.push(runs);
+            for (c, run) in self.runs.iter_mut().enumerate() {
+                let p = run[r].0 as usize;
+                let hi = keys[c].wrapping_add(offset) + 2;
+                let len = (keys[p] <= hi) as usize
+                    + (keys[p + 1] <= hi) as usize
+                    + (keys[p + 2] <= hi) as usize;
+                run[r].1 = (p + len) as u32;
+            }
         }
-        let _ = shift;
+        self.cell_keys.truncate(cells);
     }
 
-    fn insert(&mut self, key: u64, shift: u32, counts: &mut Vec<u32>) -> u32 {
-        let mask = self.table_keys.len() - 1;
-        let mut slot = (hash(key) >> shift) as usize;
-        loop {
-            let k = self.table_keys[slot];
-            if k == key {
-                let c = self.table_vals[slot];
-                counts[c as usize] += 1;
-                return c;
+    /// Stable LSD radix sort of (`keys`, `order`) by the low `bits` bits of `keys`.
+    fn radix_sort(&mut self, bits: u32) {
+        let n = self.keys.len();
+        let buckets = 1usize << RADIX_BITS;
+        let mask = (buckets - 1) as u64;
+        self.keys_tmp.clear();
+        self.keys_tmp.resize(n, 0);
+        self.idx_tmp.clear();
+        self.idx_tmp.resize(n, 0);
+        let mut shift = 0;
+        while shift < bits {
+            self.histogram.clear();
+            self.histogram.resize(buckets, 0);
+            for &k in &self.keys {
+                self.histogram[((k >> shift) & mask) as usize] += 1;
             }
-            if k == u64::MAX {
-                let c = self.cell_keys.len() as u32;
-                self.table_keys[slot] = key;
-                self.table_vals[slot] = c;
-                self.cell_keys.push(key);
-                counts.push(1);
-                return c;
+            // A pass where every key has the same digit leaves the order as it is.
+            if self.histogram.iter().any(|&h| h as usize == n) {
+                shift += RADIX_BITS;
+                continue;
             }
-            slot = (slot + 1) & mask;
+            let mut acc = 0u32;
+            for h in self.histogram.iter_mut() {
+                let k = *h;
+                *h = acc;
+                acc += k;
+            }
+            for (&k, &i) in self.keys.iter().zip(&self.order) {
+                let slot = &mut self.histogram[((k >> shift) & mask) as usize];
+                self.keys_tmp[*slot as usize] = k;
+                self.idx_tmp[*slot as usize] = i;
+                *slot += 1;
+            }
+            std::mem::swap(&mut self.keys, &mut self.keys_tmp);
+            std::mem::swap(&mut self.order, &mut self.idx_tmp);
+            shift += RADIX_BITS;
         }
     }
 
@@ -233,26 +218,27 @@ impl Grid {
             let runs = &self.runs[c];
             let cs = &self.cell_start;
             let mut fwd = [(0usize, 0usize); 5];
-            // The rest of this row (cells after c), then rows 5..9.
+            // The rest of this row (cell ix + 1), then rows 5..9; the first range is widened to
+            // start right after each point of this cell in turn.
             fwd[0] = (e, cs[runs[4].1 as usize] as usize);
             for r in 0..4 {
                 let (c0, c1) = runs[5 + r];
                 fwd[r + 1] = (cs[c0 as usize] as usize, cs[c1 as usize] as usize);
             }
-            let (left, right) = local.split_at_mut(e);
             for a in s..e {
                 let (ax, ay, az) = (xs[a], ys[a], zs[a]);
-                // Own cell: every pair from a's side (itself included).
-                let mut hits = count_within(&xs[s..e], &ys[s..e], &zs[s..e], ax, ay, az, eps2);
+                // The point itself; pairs with earlier points of its cell and with backward cells
+                // were added to `local[a]` when those points were scanned.
+                let (left, right) = local.split_at_mut(a + 1);
+                let mut hits = 1;
+                // The rest of its cell and of its row: one contiguous range after it.
+                fwd[0].0 = a + 1;
                 for &(ds, de) in &fwd {
-                    if ds >= de {
-                        continue;
-                    }
                     hits += count_and_mark(
                         &xs[ds..de],
                         &ys[ds..de],
                         &zs[ds..de],
-                        &mut right[ds - e..de - e],
+                        &mut right[ds - a - 1..de - a - 1],
                         ax,
                         ay,
                         az,
@@ -268,62 +254,79 @@ impl Grid {
         self.scratch = local;
     }
 
-    /// min(|N_ε(p_i)|, `cap`) for every point: scanning stops once a point has `cap` neighbours
-    /// (DBSCAN only needs to know whether |N_ε| ≥ μ).
-    pub fn neighbour_counts_capped(&mut self, counts: &mut Vec<u32>, cap: u32) {
-        self.counts_impl(counts, cap);
-    }
-
-    fn counts_impl(&mut self, counts: &mut Vec<u32>, cap: u32) {
+    /// min(|N_ε(p)|, `cap`) for every grid position p (the point `order()[p]`): scanning stops
+    /// once a point has `cap` neighbours (DBSCAN only needs to know whether |N_ε| ≥ μ).
+    pub fn neighbour_counts_capped_by_position(&self, counts: &mut Vec<u32>, cap: u32) {
         let n = self.order.len();
         counts.clear();
         counts.resize(n, 0);
-        let eps2 = self.eps2;
+        let (xs, ys, zs, cs) = (&self.xs, &self.ys, &self.zs, &self.cell_start);
         for c in 0..self.cells() {
-            let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
             let runs = &self.runs[c];
-            for a in s..e {
-                let (ax, ay, az) = (self.xs[a], self.ys[a], self.zs[a]);
+            for a in cs[c] as usize..cs[c + 1] as usize {
+                let (ax, ay, az) = (xs[a], ys[a], zs[a]);
                 let mut hits = 0u32;
                 for &(c0, c1) in runs {
-                    let (ds, de) = (
-                        self.cell_start[c0 as usize] as usize,
-                        self.cell_start[c1 as usize] as usize,
-                    );
-                    hits += count_within(
-                        &self.xs[ds..de],
-                        &self.ys[ds..de],
-                        &self.zs[ds..de],
-                        ax,
-                        ay,
-                        az,
-                        eps2,
-                    );
+                    let (ds, de) = (cs[c0 as usize] as usize, cs[c1 as usize] as usize);
+                    hits +=
+                        count_within(&xs[ds..de], &ys[ds..de], &zs[ds..de], ax, ay, az, self.eps2);
                     if hits >= cap {
                         break;
                     }
                 }
-                counts[self.order[a] as usize] = hits.min(cap);
+                counts[a] = hits.min(cap);
             }
         }
     }
 
-    /// The cell of point `i`.
+    /// Number of points in the grid.
     #[inline]
-    pub fn cell_of(&self, i: usize) -> usize {
-        self.point_cell[i] as usize
+    pub fn len(&self) -> usize {
+        self.order.len()
     }
 
-    /// Point indices of cells `c0..c1` (consecutive cells are contiguous).
+    /// Whether the grid holds no points.
     #[inline]
-    pub fn cell_points_range(&self, c0: usize, c1: usize) -> &[u32] {
-        &self.order[self.cell_start[c0] as usize..self.cell_start[c1] as usize]
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
     }
 
-    /// Point indices of cell `c`.
+    /// ε² of the last build, mm².
     #[inline]
-    pub fn cell_points(&self, c: usize) -> &[u32] {
-        &self.order[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+    pub fn epsilon2_mm2(&self) -> f32 {
+        self.eps2
+    }
+
+    /// Coordinates by grid position (position p holds the point `order()[p]`).
+    #[inline]
+    pub fn coords(&self) -> (&[f32], &[f32], &[f32]) {
+        (&self.xs, &self.ys, &self.zs)
+    }
+
+    /// The point index at each grid position (points grouped by cell, cells in key order,
+    /// ascending index within a cell).
+    #[inline]
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// The grid position of each point.
+    #[inline]
+    pub fn positions(&self) -> &[u32] {
+        &self.point_pos
+    }
+
+    /// The cell of each grid position.
+    #[inline]
+    pub fn cell_of_position(&self) -> &[u32] {
+        &self.pos_cell
+    }
+
+    /// Start of each cell's positions (len = cells + 1): cell c holds the positions
+    /// `cell_starts()[c]..cell_starts()[c + 1]`.
+    #[inline]
+    pub fn cell_starts(&self) -> &[u32] {
+        &self.cell_start
     }
 
     /// The 9 runs of consecutive cells `(first, end)` that cover the 27 cells around cell `c`
@@ -331,39 +334,6 @@ impl Grid {
     #[inline]
     pub fn cell_runs(&self, c: usize) -> &[(u32, u32); 9] {
         &self.runs[c]
-    }
-
-    /// Whether points `i` and `j` are within ε.
-    #[inline]
-    pub fn within(&self, i: usize, j: usize) -> bool {
-        let (a, b) = (self.point_pos[i] as usize, self.point_pos[j] as usize);
-        let dx = self.xs[a] - self.xs[b];
-        let dy = self.ys[a] - self.ys[b];
-        let dz = self.zs[a] - self.zs[b];
-        dx * dx + dy * dy + dz * dz <= self.eps2
-    }
-
-    /// Calls `f(j)` for every point j with ‖p_j − p_i‖ ≤ ε (i itself included), in ascending cell
-    /// order then ascending index.
-    #[inline]
-    pub fn for_each_neighbour(&self, i: usize, mut f: impl FnMut(usize)) {
-        let c = self.point_cell[i] as usize;
-        let pos = self.point_pos[i] as usize;
-        let (px, py, pz) = (self.xs[pos], self.ys[pos], self.zs[pos]);
-        for &(c0, c1) in &self.runs[c] {
-            let (ds, de) = (
-                self.cell_start[c0 as usize] as usize,
-                self.cell_start[c1 as usize] as usize,
-            );
-            for b in ds..de {
-                let dx = self.xs[b] - px;
-                let dy = self.ys[b] - py;
-                let dz = self.zs[b] - pz;
-                if dx * dx + dy * dy + dz * dz <= self.eps2 {
-                    f(self.order[b] as usize);
-                }
-            }
-        }
     }
 }
 
@@ -446,12 +416,34 @@ mod tests {
         g.neighbour_counts(&mut counts);
         assert_eq!(counts, brute_counts(&x, &y, &z, 17.0));
         let mut capped = Vec::new();
-        g.neighbour_counts_capped(&mut capped, 3);
-        let want: Vec<u32> = counts.iter().map(|&c| c.min(3)).collect();
+        g.neighbour_counts_capped_by_position(&mut capped, 3);
+        let want: Vec<u32> = g
+            .order()
+            .iter()
+            .map(|&i| counts[i as usize].min(3))
+            .collect();
         assert_eq!(capped, want);
+        // Positions and order are inverse permutations; cells group positions.
+        for (p, &i) in g.order().iter().enumerate() {
+            assert_eq!(g.positions()[i as usize] as usize, p);
+            let c = g.cell_of_position()[p] as usize;
+            assert!((g.cell_starts()[c] as usize..g.cell_starts()[c + 1] as usize).contains(&p));
+        }
+        // The runs of each point's cell hold every point within ε.
+        let (xs, ys, zs) = g.coords();
         for i in (0..n).step_by(37) {
+            let p = g.positions()[i] as usize;
             let mut got = Vec::new();
-            g.for_each_neighbour(i, |j| got.push(j));
+            for &(c0, c1) in g.cell_runs(g.cell_of_position()[p] as usize) {
+                let (s, e) = (g.cell_starts()[c0 as usize], g.cell_starts()[c1 as usize]);
+                for b in s as usize..e as usize {
+                    let d =
+                        (xs[b] - xs[p]).powi(2) + (ys[b] - ys[p]).powi(2) + (zs[b] - zs[p]).powi(2);
+                    if d <= 17.0 * 17.0 {
+                        got.push(g.order()[b] as usize);
+                    }
+                }
+            }
             got.sort_unstable();
             let want: Vec<usize> = (0..n)
                 .filter(|&j| {

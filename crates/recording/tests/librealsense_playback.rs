@@ -120,3 +120,19 @@ fn a_missing_camera_is_reported() {
         "{e}"
     );
 }
+
+/// librealsense 2.56 predates the ROS 2 format: playing a `.db3` must be a clear error naming
+/// the file (the pure-Rust `bag:` reader is the way to read it), not a crash.
+#[test]
+fn db3_needs_a_newer_librealsense() {
+    let path = recording("uois_lab_tabletop_9frames.db3");
+    match open_playback(&path) {
+        Err(e) => {
+            assert!(!e.recoverable);
+            assert!(e.message.contains("needs librealsense 2.57"), "{e}");
+            assert!(e.origin.contains("uois_lab_tabletop_9frames.db3"), "{e}");
+        }
+        // A librealsense ≥ 2.57 at run time reads it: then it must agree with the pure reader.
+        Ok(_) => check_against_pure_rust("uois_lab_tabletop_9frames.db3"),
+    }
+}

@@ -366,7 +366,16 @@ pub struct Playback {
 impl CameraBackend for Playback {
     fn open(&mut self) -> Result<StreamInfo, CameraError> {
         self.device = None;
-        let device = ffi::PlaybackDevice::open(&self.path).map_err(CameraError::Fatal)?;
+        let device = ffi::PlaybackDevice::open(&self.path).map_err(|e| {
+            let hint = match crate::sniff(&self.path) {
+                Ok(crate::Format::Ros2Db3) => {
+                    " (a ROS 2 .db3 recording needs librealsense 2.57 or newer; `bag:FILE` reads \
+                     it in pure Rust)"
+                }
+                _ => "",
+            };
+            CameraError::Fatal(format!("{e}{hint}"))
+        })?;
         let depth_unit_m = device.depth_unit_m().map_or(0.001, f32_as_decimal);
         self.depth_unit_m = depth_unit_m;
         let (fps, k) = device.depth_profile().map_err(CameraError::Fatal)?;

@@ -43,8 +43,9 @@ pub struct Grid {
 
 /// Largest number of cells along one axis (coordinates are packed in at most 21 bits each).
 const MAX_CELLS_PER_AXIS: u64 = 1 << 21;
-/// Bits per pass of the radix sort of cell keys.
-const RADIX_BITS: u32 = 11;
+/// Most bits per pass of the radix sort of cell keys (a 32 KB histogram, which stays in the L1
+/// cache; a 640×480 frame's keys take 2 passes).
+const MAX_RADIX_BITS: u32 = 13;
 
 /// Bits needed to hold the values 0..n (n ≥ 1).
 #[inline]
@@ -121,59 +122,68 @@ impl Grid {
         self.xs.extend(self.order.iter().map(|&i| x[i as usize]));
         self.ys.extend(self.order.iter().map(|&i| y[i as usize]));
         self.zs.extend(self.order.iter().map(|&i| z[i as usize]));
-        // Neighbourhood runs. For each row offset r, the wanted key range of cell c is
-        // [lo_c, lo_c + 2] (cells ix − 1 ..= ix + 1 of row (iy + dy − 1, iz + dz − 1)), and lo_c
-        // grows with c: the first cell with key ≥ lo_c, for every c, is a merge of two sorted
-        // lists, done without data-dependent branches (which mispredict on these short runs).
-        // The run then holds the next 0–3 cells whose keys are ≤ lo_c + 2 (keys are distinct).
-        self.runs.resize(cells, [(0, 0); 9]);
-        // Three sentinels above every key, so the merge and the run ends need no bounds tests.
-        self.cell_keys.extend([u64::MAX; 3]);
+        // Neighbourhood runs. For row offset r (dy, dz), the wanted key range of cell c is
+        // [lo, lo + 2] (cells ix − 1 ..= ix + 1 of row (iy + dy − 1, iz + dz − 1)), and lo grows
+        // with c, so one pointer per row offset walks the sorted keys once. The pointer moves by
+        // up to 4 cells per step without data-dependent branches (mispredicted branches were
+        // most of the cost of these short runs); only a jump to another row loops. The run then
+        // holds the next 0–3 cells whose keys are ≤ lo + 2 (keys are distinct).
+        self.runs.reserve(cells);
+        // Sentinels above every key, so the steps and run ends need no bounds tests.
+        self.cell_keys.extend([u64::MAX; 7]);
         let keys = &self.cell_keys;
-        // lo_c = key_c + offset_r − base; coordinates are ≥ 1, so key_c ≥ base and the wrapping
-        // sum is the true, non-negative key.
+        // lo = key + offset_r − base; coordinates are ≥ 1, so key ≥ base and the wrapping sum is
+        // the true, non-negative key.
         let base = 1 + (1u64 << sy) + (1u64 << sz);
-        for r in 0..9 {
-            let offset = (((r as u64 % 3) << sy) + ((r as u64 / 3) << sz)).wrapping_sub(base);
-            let (mut i, mut j) = (0usize, 0usize);
-            while j < cells {
-                let advance = keys[i] < keys[j].wrapping_add(offset);
-                self.runs[j][r].0 = i as u32;
-                i += advance as usize;
-                j += !advance as usize;
-            }
-            for (c, run) in self.runs.iter_mut().enumerate() {
-                let p = run[r].0 as usize;
-                let hi = keys[c].wrapping_add(offset) + 2;
+        let offset: [u64; 9] = std::array::from_fn(|r| {
+            (((r as u64 % 3) << sy) + ((r as u64 / 3) << sz)).wrapping_sub(base)
+        });
+        let mut ptr = [0usize; 9];
+        for &key in &keys[..cells] {
+            let mut runs = [(0u32, 0u32); 9];
+            for r in 0..9 {
+                let lo = key.wrapping_add(offset[r]);
+                let hi = lo + 2;
+                let mut p = ptr[r];
+                loop {
+                    let step = (keys[p] < lo) as usize
+                        + (keys[p + 1] < lo) as usize
+                        + (keys[p + 2] < lo) as usize
+                        + (keys[p + 3] < lo) as usize;
+                    p += step;
+                    if step < 4 {
+                        break;
+                    }
+                }
+                ptr[r] = p;
                 let len = (keys[p] <= hi) as usize
                     + (keys[p + 1] <= hi) as usize
                     + (keys[p + 2] <= hi) as usize;
-                run[r].1 = (p + len) as u32;
+                runs[r] = (p as u32, (p + len) as u32);
             }
+            self.runs.push(runs);
         }
         self.cell_keys.truncate(cells);
     }
 
-    /// Stable LSD radix sort of (`keys`, `order`) by the low `bits` bits of `keys`.
+    /// Stable LSD radix sort of (`keys`, `order`) by the low `bits` bits of `keys`, in as few
+    /// passes of at most [`MAX_RADIX_BITS`] bits as possible.
     fn radix_sort(&mut self, bits: u32) {
         let n = self.keys.len();
-        let buckets = 1usize << RADIX_BITS;
+        let passes = bits.div_ceil(MAX_RADIX_BITS).max(1);
+        let digit = bits.div_ceil(passes);
+        let buckets = 1usize << digit;
         let mask = (buckets - 1) as u64;
         self.keys_tmp.clear();
         self.keys_tmp.resize(n, 0);
         self.idx_tmp.clear();
         self.idx_tmp.resize(n, 0);
-        let mut shift = 0;
-        while shift < bits {
+        for pass in 0..passes {
+            let shift = pass * digit;
             self.histogram.clear();
             self.histogram.resize(buckets, 0);
             for &k in &self.keys {
                 self.histogram[((k >> shift) & mask) as usize] += 1;
-            }
-            // A pass where every key has the same digit leaves the order as it is.
-            if self.histogram.iter().any(|&h| h as usize == n) {
-                shift += RADIX_BITS;
-                continue;
             }
             let mut acc = 0u32;
             for h in self.histogram.iter_mut() {
@@ -189,7 +199,6 @@ impl Grid {
             }
             std::mem::swap(&mut self.keys, &mut self.keys_tmp);
             std::mem::swap(&mut self.order, &mut self.idx_tmp);
-            shift += RADIX_BITS;
         }
     }
 
@@ -453,6 +462,46 @@ mod tests {
                 .collect();
             assert_eq!(got, want);
         }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// Exact counts whatever the scale: from a few cells to spans beyond the 2²¹ cells per
+        /// axis a key can hold (the outermost cells then absorb the rest, which stays exact).
+        #[test]
+        fn counts_exact_at_any_scale(
+            pts in proptest::collection::vec((0f32..1.0, 0f32..1.0, 0f32..1.0), 1..120),
+            span in proptest::sample::select(vec![10f32, 1000.0, 10000.0]),
+            eps in proptest::sample::select(vec![0.001f32, 0.5, 3.0, 50.0]),
+        ) {
+            let x: Vec<f32> = pts.iter().map(|p| p.0 * span).collect();
+            let y: Vec<f32> = pts.iter().map(|p| p.1 * span * 0.5 - 200.0).collect();
+            let z: Vec<f32> = pts.iter().map(|p| p.2 * span + 200.0).collect();
+            let mut g = Grid::default();
+            g.build(&x, &y, &z, eps);
+            let mut counts = Vec::new();
+            g.neighbour_counts(&mut counts);
+            proptest::prop_assert_eq!(counts, brute_counts(&x, &y, &z, eps));
+        }
+    }
+
+    #[test]
+    fn pair_across_the_last_representable_cell() {
+        // ε = 0.01 mm over 50 m: 5·10⁶ cells along x, beyond the 2²¹ a key can hold. A pair
+        // 0.006 mm apart on either side of cell 2²¹ − 1 must still see each other (the cells
+        // from there on are merged into the last one; without that, the second point's x cell
+        // would carry into the y bits of the key).
+        let eps = 0.01f32;
+        let edge = ((1u32 << 21) - 1) as f32 * eps;
+        let x = vec![0.0, edge - 0.003, edge + 0.003, 50_000.0];
+        let y = vec![0.0; 4];
+        let z = vec![500.0; 4];
+        let mut g = Grid::default();
+        g.build(&x, &y, &z, eps);
+        let mut counts = Vec::new();
+        g.neighbour_counts(&mut counts);
+        assert_eq!(counts, brute_counts(&x, &y, &z, eps));
+        assert_eq!(counts, vec![1, 2, 2, 1]);
     }
 
     #[test]

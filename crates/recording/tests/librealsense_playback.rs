@@ -136,3 +136,16 @@ fn db3_needs_a_newer_librealsense() {
         Ok(_) => check_against_pure_rust("uois_lab_tabletop_9frames.db3"),
     }
 }
+
+/// A reader slower than the recording (the detector at ~10 fps on a 10 fps file, plus overhead)
+/// still gets every frame: playback is not in real time, librealsense waits for the reader.
+#[test]
+fn a_slow_reader_gets_every_frame() {
+    let mut playback = open_playback(&recording("uois_lab_tabletop_9frames.bag")).unwrap();
+    let mut numbers = Vec::new();
+    while let Some(f) = playback.next_frame().unwrap() {
+        numbers.push(f.frame_number);
+        std::thread::sleep(std::time::Duration::from_millis(150));
+    }
+    assert_eq!(numbers, (1..=9).collect::<Vec<u64>>());
+}

@@ -122,6 +122,10 @@ impl Grid {
         self.xs.extend(self.order.iter().map(|&i| x[i as usize]));
         self.ys.extend(self.order.iter().map(|&i| y[i as usize]));
         self.zs.extend(self.order.iter().map(|&i| z[i as usize]));
+        // Padding for the range kernels' last step (never within ε: masked off, and at +∞).
+        for v in [&mut self.xs, &mut self.ys, &mut self.zs] {
+            v.extend([f32::INFINITY; LANES]);
+        }
         // Neighbourhood runs. For row offset r (dy, dz), the wanted key range of cell c is
         // [lo, lo + 2] (cells ix − 1 ..= ix + 1 of row (iy + dy − 1, iz + dz − 1)), and lo grows
         // with c, so one pointer per row offset walks the sorted keys once. The pointer moves by
@@ -217,7 +221,7 @@ impl Grid {
         counts.resize(n, 0);
         let mut local = std::mem::take(&mut self.scratch);
         local.clear();
-        local.resize(n, 0);
+        local.resize(n + LANES, 0);
         let eps2 = self.eps2;
         let (xs, ys, zs) = (&self.xs, &self.ys, &self.zs);
         for c in 0..self.cells() {
@@ -239,22 +243,24 @@ impl Grid {
                 // The point itself; pairs with earlier points of its cell and with backward cells
                 // were added to `local[a]` when those points were scanned.
                 let (left, right) = local.split_at_mut(a + 1);
-                let mut hits = 1;
                 // The rest of its cell and of its row: one contiguous range after it.
                 fwd[0].0 = a + 1;
+                let mut hits = [0u32; LANES];
                 for &(ds, de) in &fwd {
-                    hits += count_and_mark(
-                        &xs[ds..de],
-                        &ys[ds..de],
-                        &zs[ds..de],
-                        &mut right[ds - a - 1..de - a - 1],
-                        ax,
-                        ay,
-                        az,
+                    count_and_mark(
+                        xs,
+                        ys,
+                        zs,
+                        right,
+                        ds,
+                        de,
+                        a + 1,
+                        [ax, ay, az],
                         eps2,
+                        &mut hits,
                     );
                 }
-                left[a] += hits;
+                left[a] += 1 + hits.iter().sum::<u32>();
             }
         }
         for (pos, &i) in self.order.iter().enumerate() {
@@ -277,8 +283,7 @@ impl Grid {
                 let mut hits = 0u32;
                 for &(c0, c1) in runs {
                     let (ds, de) = (cs[c0 as usize] as usize, cs[c1 as usize] as usize);
-                    hits +=
-                        count_within(&xs[ds..de], &ys[ds..de], &zs[ds..de], ax, ay, az, self.eps2);
+                    hits += count_within(xs, ys, zs, ds, de, [ax, ay, az], self.eps2);
                     if hits >= cap {
                         break;
                     }
@@ -309,7 +314,8 @@ impl Grid {
     /// Coordinates by grid position (position p holds the point `order()[p]`).
     #[inline]
     pub fn coords(&self) -> (&[f32], &[f32], &[f32]) {
-        (&self.xs, &self.ys, &self.zs)
+        let n = self.order.len();
+        (&self.xs[..n], &self.ys[..n], &self.zs[..n])
     }
 
     /// The point index at each grid position (points grouped by cell, cells in key order,
@@ -346,22 +352,51 @@ impl Grid {
     }
 }
 
-/// Number of points (xs, ys, zs) within √eps2 of (ax, ay, az); branch-free.
+/// Lanes per step of the range kernels; the grid's coordinate arrays (and the density marks)
+/// carry this many padding entries past the last point.
+const LANES: usize = 8;
+
+/// Number of positions b in `ds..de` with ‖p_b − a‖² ≤ `eps2`.
+///
+/// The range is scanned in steps of [`LANES`] lanes, the lanes at or past `de` masked off, so a
+/// range of up to [`LANES`] positions — nearly all of them with ε-cells of a few points — takes
+/// one step and no data-dependent branch (the trip-count branches of a plain loop over such
+/// short, varying ranges mispredict, and that was most of the cost). The arrays must extend
+/// [`LANES`] entries past every `ds`.
 #[inline]
-fn count_within(xs: &[f32], ys: &[f32], zs: &[f32], ax: f32, ay: f32, az: f32, eps2: f32) -> u32 {
-    let n = xs.len().min(ys.len()).min(zs.len());
-    let (xs, ys, zs) = (&xs[..n], &ys[..n], &zs[..n]);
+fn count_within(
+    xs: &[f32],
+    ys: &[f32],
+    zs: &[f32],
+    ds: usize,
+    de: usize,
+    a: [f32; 3],
+    eps2: f32,
+) -> u32 {
     let mut hits = 0u32;
-    for i in 0..n {
-        let dx = xs[i] - ax;
-        let dy = ys[i] - ay;
-        let dz = zs[i] - az;
-        hits += (dx * dx + dy * dy + dz * dz <= eps2) as u32;
+    let mut s = ds;
+    // One step at least (an empty range is all masked lanes); the chunks always exist.
+    while let (Some(x), Some(y), Some(z)) = (
+        xs[s..].first_chunk::<LANES>(),
+        ys[s..].first_chunk::<LANES>(),
+        zs[s..].first_chunk::<LANES>(),
+    ) {
+        let live = de.saturating_sub(s);
+        for l in 0..LANES {
+            let (dx, dy, dz) = (x[l] - a[0], y[l] - a[1], z[l] - a[2]);
+            hits += ((dx * dx + dy * dy + dz * dz <= eps2) & (l < live)) as u32;
+        }
+        s += LANES;
+        if s >= de {
+            break;
+        }
     }
     hits
 }
 
-/// Like [`count_within`], also adding each hit to `marks` (the other side of each pair).
+/// Like [`count_within`], adding the hits lane by lane to `hits` (summed once per point, after
+/// all its ranges) and each hit to `marks[b − base]` (the other side of each pair); `marks`
+/// must extend [`LANES`] entries past every `ds − base`.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn count_and_mark(
@@ -369,23 +404,33 @@ fn count_and_mark(
     ys: &[f32],
     zs: &[f32],
     marks: &mut [u32],
-    ax: f32,
-    ay: f32,
-    az: f32,
+    ds: usize,
+    de: usize,
+    base: usize,
+    a: [f32; 3],
     eps2: f32,
-) -> u32 {
-    let n = xs.len().min(ys.len()).min(zs.len()).min(marks.len());
-    let (xs, ys, zs, marks) = (&xs[..n], &ys[..n], &zs[..n], &mut marks[..n]);
-    let mut hits = 0u32;
-    for i in 0..n {
-        let dx = xs[i] - ax;
-        let dy = ys[i] - ay;
-        let dz = zs[i] - az;
-        let h = (dx * dx + dy * dy + dz * dz <= eps2) as u32;
-        marks[i] += h;
-        hits += h;
+    hits: &mut [u32; LANES],
+) {
+    let mut s = ds;
+    // One step at least (an empty range is all masked lanes); the chunks always exist.
+    while let (Some(x), Some(y), Some(z), Some(m)) = (
+        xs[s..].first_chunk::<LANES>(),
+        ys[s..].first_chunk::<LANES>(),
+        zs[s..].first_chunk::<LANES>(),
+        marks[s - base..].first_chunk_mut::<LANES>(),
+    ) {
+        let live = de.saturating_sub(s);
+        for l in 0..LANES {
+            let (dx, dy, dz) = (x[l] - a[0], y[l] - a[1], z[l] - a[2]);
+            let h = ((dx * dx + dy * dy + dz * dz <= eps2) & (l < live)) as u32;
+            m[l] += h;
+            hits[l] += h;
+        }
+        s += LANES;
+        if s >= de {
+            break;
+        }
     }
-    hits
 }
 
 #[cfg(test)]

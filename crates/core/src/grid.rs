@@ -356,13 +356,40 @@ impl Grid {
 /// carry this many padding entries past the last point.
 const LANES: usize = 8;
 
+/// Ranges longer than this take the plain loop (few of them with the default decimation, nearly
+/// all of them in dense clouds, so the choice itself is well predicted).
+const LONG_RANGE: usize = 4 * LANES;
+
+/// ‖p − a‖² ≤ eps2 for the [`LANES`] points of a chunk, as 0/1, the first `live` lanes only.
+#[inline(always)]
+fn chunk_hits(
+    x: &[f32; LANES],
+    y: &[f32; LANES],
+    z: &[f32; LANES],
+    a: [f32; 3],
+    eps2: f32,
+    live: usize,
+) -> [u32; LANES] {
+    // Lane indices as u32, so the mask is a 32-bit compare like the distance test.
+    const LANE: [u32; LANES] = [0, 1, 2, 3, 4, 5, 6, 7];
+    let live = live.min(LANES) as u32;
+    let mut h = [0u32; LANES];
+    for l in 0..LANES {
+        let (dx, dy, dz) = (x[l] - a[0], y[l] - a[1], z[l] - a[2]);
+        let d2 = dx * dx + dy * dy + dz * dz;
+        h[l] = ((d2 <= eps2) as u32) & ((LANE[l] < live) as u32);
+    }
+    h
+}
+
 /// Number of positions b in `ds..de` with ‖p_b − a‖² ≤ `eps2`.
 ///
-/// The range is scanned in steps of [`LANES`] lanes, the lanes at or past `de` masked off, so a
-/// range of up to [`LANES`] positions — nearly all of them with ε-cells of a few points — takes
-/// one step and no data-dependent branch (the trip-count branches of a plain loop over such
-/// short, varying ranges mispredict, and that was most of the cost). The arrays must extend
-/// [`LANES`] entries past every `ds`.
+/// A short range (ε-cells of a few points, as with the default decimation) is scanned in chunks
+/// of [`LANES`] positions, the lanes at or past `de` masked off: a range of up to [`LANES`]
+/// positions is one step with no data-dependent branch, where the trip-count branches of a
+/// plain loop over such short, varying ranges mispredict (that was most of the cost). Ranges
+/// longer than [`LONG_RANGE`] (dense clouds) take the plain loop, which the compiler vectorises
+/// well. The arrays must extend [`LANES`] entries past `de`.
 #[inline]
 fn count_within(
     xs: &[f32],
@@ -373,30 +400,38 @@ fn count_within(
     a: [f32; 3],
     eps2: f32,
 ) -> u32 {
-    let mut hits = 0u32;
+    if de - ds > LONG_RANGE {
+        let (xs, ys, zs) = (&xs[ds..de], &ys[ds..de], &zs[ds..de]);
+        let mut hits = 0u32;
+        for i in 0..xs.len().min(ys.len()).min(zs.len()) {
+            let (dx, dy, dz) = (xs[i] - a[0], ys[i] - a[1], zs[i] - a[2]);
+            hits += (dx * dx + dy * dy + dz * dz <= eps2) as u32;
+        }
+        return hits;
+    }
+    let mut acc = [0u32; LANES];
     let mut s = ds;
-    // One step at least (an empty range is all masked lanes); the chunks always exist.
+    // At least one chunk (an empty range is all masked lanes); the chunks always exist.
     while let (Some(x), Some(y), Some(z)) = (
         xs[s..].first_chunk::<LANES>(),
         ys[s..].first_chunk::<LANES>(),
         zs[s..].first_chunk::<LANES>(),
     ) {
-        let live = de.saturating_sub(s);
+        let h = chunk_hits(x, y, z, a, eps2, de - s);
         for l in 0..LANES {
-            let (dx, dy, dz) = (x[l] - a[0], y[l] - a[1], z[l] - a[2]);
-            hits += ((dx * dx + dy * dy + dz * dz <= eps2) & (l < live)) as u32;
+            acc[l] += h[l];
         }
         s += LANES;
         if s >= de {
             break;
         }
     }
-    hits
+    acc.iter().sum()
 }
 
 /// Like [`count_within`], adding the hits lane by lane to `hits` (summed once per point, after
 /// all its ranges) and each hit to `marks[b − base]` (the other side of each pair); `marks`
-/// must extend [`LANES`] entries past every `ds − base`.
+/// must extend [`LANES`] entries past `de − base`.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn count_and_mark(
@@ -411,26 +446,39 @@ fn count_and_mark(
     eps2: f32,
     hits: &mut [u32; LANES],
 ) {
+    if de - ds > LONG_RANGE {
+        let (xs, ys, zs) = (&xs[ds..de], &ys[ds..de], &zs[ds..de]);
+        let marks = &mut marks[ds - base..de - base];
+        let mut sum = 0u32;
+        for i in 0..xs.len().min(ys.len()).min(zs.len()).min(marks.len()) {
+            let (dx, dy, dz) = (xs[i] - a[0], ys[i] - a[1], zs[i] - a[2]);
+            let h = (dx * dx + dy * dy + dz * dz <= eps2) as u32;
+            marks[i] += h;
+            sum += h;
+        }
+        hits[0] += sum;
+        return;
+    }
+    let mut acc = *hits;
     let mut s = ds;
-    // One step at least (an empty range is all masked lanes); the chunks always exist.
+    // At least one chunk (an empty range is all masked lanes); the chunks always exist.
     while let (Some(x), Some(y), Some(z), Some(m)) = (
         xs[s..].first_chunk::<LANES>(),
         ys[s..].first_chunk::<LANES>(),
         zs[s..].first_chunk::<LANES>(),
         marks[s - base..].first_chunk_mut::<LANES>(),
     ) {
-        let live = de.saturating_sub(s);
+        let h = chunk_hits(x, y, z, a, eps2, de - s);
         for l in 0..LANES {
-            let (dx, dy, dz) = (x[l] - a[0], y[l] - a[1], z[l] - a[2]);
-            let h = ((dx * dx + dy * dy + dz * dz <= eps2) & (l < live)) as u32;
-            m[l] += h;
-            hits[l] += h;
+            m[l] += h[l];
+            acc[l] += h[l];
         }
         s += LANES;
         if s >= de {
             break;
         }
     }
+    *hits = acc;
 }
 
 #[cfg(test)]

@@ -99,7 +99,8 @@ impl Dbscan {
                             continue;
                         }
                         for b in starts[d] as usize..starts[d + 1] as usize {
-                            if self.core_pos[b] && self.label_pos[b] == UNSET && within(q, b) {
+                            // `&`, not `&&`: one well-predicted branch instead of three.
+                            if self.core_pos[b] & (self.label_pos[b] == UNSET) & within(q, b) {
                                 self.label_pos[b] = k;
                                 self.remaining[d] -= 1;
                                 self.queue.push(b as u32);
@@ -120,13 +121,12 @@ impl Dbscan {
                 let mut best = (f32::INFINITY, u32::MAX, NOISE);
                 for &(c0, c1) in runs {
                     for b in starts[c0 as usize] as usize..starts[c1 as usize] as usize {
-                        if !self.core_pos[b] {
-                            continue;
-                        }
                         let (dx, dy, dz) = (xs[b] - xs[a], ys[b] - ys[a], zs[b] - zs[a]);
                         let dd = dx * dx + dy * dy + dz * dz;
                         let j = order[b];
-                        if dd <= eps2 && (dd < best.0 || (dd == best.0 && j < best.1)) {
+                        // Branch-free test, so only the rare improvement branches.
+                        let nearer = (dd < best.0) | ((dd == best.0) & (j < best.1));
+                        if self.core_pos[b] & (dd <= eps2) & nearer {
                             best = (dd, j, self.label_pos[b]);
                         }
                     }

@@ -296,55 +296,82 @@ impl Shape {
                 best
             }
             Shape::Cuboid { half_extents_m: h } => {
-                // Slab method.
-                let mut t_near = f64::NEG_INFINITY;
-                let mut t_far = f64::INFINITY;
-                let mut axis_near = 0usize;
-                let mut sign_near = 1.0;
-                let mut axis_far = 0usize;
-                let mut sign_far = 1.0;
-                for k in 0..3 {
-                    if d[k] == 0.0 {
-                        if o[k].abs() > h[k] {
-                            return None;
-                        }
-                        continue;
-                    }
-                    let inv = 1.0 / d[k];
-                    let t1 = (-h[k] - o[k]) * inv;
-                    let t2 = (h[k] - o[k]) * inv;
-                    let (lo, hi, s_lo) = if t1 < t2 {
-                        (t1, t2, -1.0)
-                    } else {
-                        (t2, t1, 1.0)
-                    };
-                    if lo > t_near {
-                        t_near = lo;
-                        axis_near = k;
-                        sign_near = s_lo;
-                    }
-                    if hi < t_far {
-                        t_far = hi;
-                        axis_far = k;
-                        sign_far = -s_lo;
-                    }
-                    if t_near > t_far {
-                        return None;
-                    }
-                }
-                let (t, axis, sign) = if t_near > t_min {
-                    (t_near, axis_near, sign_near)
-                } else if t_far > t_min {
-                    (t_far, axis_far, sign_far)
-                } else {
-                    return None;
-                };
-                let mut n = [0.0; 3];
-                n[axis] = sign;
-                Some((t, n))
+                let lo_off = [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]];
+                let hi_off = [h[0] - o[0], h[1] - o[1], h[2] - o[2]];
+                cuboid_slab(o, h, lo_off, hi_off, d, t_min)
             }
         }
     }
+}
+
+/// Nearest intersection t > `t_min` of the ray o + t·d with the box |p_k| ≤ h_k (slab method),
+/// and the outward normal of the face it enters (or leaves, from inside). `lo_off` and `hi_off`
+/// are −h − o and h − o per axis: they depend on the ray origin only, so a renderer casting many
+/// rays from one camera computes them once per solid.
+///
+/// Each axis gives the interval between its two slab planes; the ray is inside the box between
+/// the largest entry and the smallest exit (the first axis wins ties). The axes are evaluated
+/// unrolled and the emptiness of the interval is checked once at the end, which is the same as
+/// checking after every axis (entries only grow, exits only shrink).
+#[inline]
+pub(crate) fn cuboid_slab(
+    o: Vec3,
+    h: Vec3,
+    lo_off: Vec3,
+    hi_off: Vec3,
+    d: Vec3,
+    t_min: f64,
+) -> Option<(f64, Vec3)> {
+    let mut t_near = f64::NEG_INFINITY;
+    let mut t_far = f64::INFINITY;
+    let mut axis_near = 0usize;
+    let mut sign_near = 1.0;
+    let mut axis_far = 0usize;
+    let mut sign_far = 1.0;
+    macro_rules! axis {
+        ($k:expr) => {
+            if d[$k] == 0.0 {
+                if o[$k].abs() > h[$k] {
+                    return None;
+                }
+            } else {
+                let inv = 1.0 / d[$k];
+                let t1 = lo_off[$k] * inv;
+                let t2 = hi_off[$k] * inv;
+                let (lo, hi, s_lo) = if t1 < t2 {
+                    (t1, t2, -1.0)
+                } else {
+                    (t2, t1, 1.0)
+                };
+                if lo > t_near {
+                    t_near = lo;
+                    axis_near = $k;
+                    sign_near = s_lo;
+                }
+                if hi < t_far {
+                    t_far = hi;
+                    axis_far = $k;
+                    sign_far = -s_lo;
+                }
+            }
+        };
+    }
+    axis!(0);
+    axis!(1);
+    axis!(2);
+    if t_near > t_far {
+        return None;
+    }
+    let (t, axis, sign) = if t_near > t_min {
+        (t_near, axis_near, sign_near)
+    } else if t_far > t_min {
+        (t_far, axis_far, sign_far)
+    } else {
+        return None;
+    };
+    let mut n = [0.0; 3];
+    n[axis] = sign;
+    Some((t, n))
 }
 
 /// Smallest root t > t_min of a·t² + 2·b·t + c = 0 (a > 0), if any.
@@ -383,4 +410,90 @@ pub struct InfinitePlane {
     pub offset_m: f64,
     /// Label written for pixels that see this plane.
     pub label: u16,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exograsp_core::rng::Rng;
+
+    /// The slab method with the emptiness check after every axis.
+    fn slab_axis_by_axis(o: Vec3, d: Vec3, h: Vec3, t_min: f64) -> Option<(f64, Vec3)> {
+        let (mut t_near, mut t_far) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (mut axis_near, mut sign_near, mut axis_far, mut sign_far) = (0, 1.0, 0, 1.0);
+        for k in 0..3 {
+            if d[k] == 0.0 {
+                if o[k].abs() > h[k] {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / d[k];
+            let t1 = (-h[k] - o[k]) * inv;
+            let t2 = (h[k] - o[k]) * inv;
+            let (lo, hi, s_lo) = if t1 < t2 {
+                (t1, t2, -1.0)
+            } else {
+                (t2, t1, 1.0)
+            };
+            if lo > t_near {
+                (t_near, axis_near, sign_near) = (lo, k, s_lo);
+            }
+            if hi < t_far {
+                (t_far, axis_far, sign_far) = (hi, k, -s_lo);
+            }
+            if t_near > t_far {
+                return None;
+            }
+        }
+        let (t, axis, sign) = if t_near > t_min {
+            (t_near, axis_near, sign_near)
+        } else if t_far > t_min {
+            (t_far, axis_far, sign_far)
+        } else {
+            return None;
+        };
+        let mut n = [0.0; 3];
+        n[axis] = sign;
+        Some((t, n))
+    }
+
+    #[test]
+    fn cuboid_slab_equals_the_axis_by_axis_slab_method() {
+        let mut rng = Rng::new(3);
+        let mut r = |s: f64| s * (2.0 * rng.unit_f64() - 1.0);
+        let (mut hits, mut misses) = (0, 0);
+        for i in 0..200_000 {
+            let h = [
+                0.01 + r(0.3).abs(),
+                0.01 + r(0.3).abs(),
+                0.01 + r(0.3).abs(),
+            ];
+            let o = [r(1.0), r(1.0), r(1.0)];
+            // Aim near the box; some directions have zero components, some origins lie inside.
+            let mut d = [r(0.4) - o[0], r(0.4) - o[1], r(0.4) - o[2]];
+            if i % 7 == 0 {
+                d[i % 3] = 0.0;
+            }
+            let shape = Shape::Cuboid { half_extents_m: h };
+            let got = shape.intersect(o, d, 1e-6);
+            let want = slab_axis_by_axis(o, d, h, 1e-6);
+            match (got, want) {
+                (Some((t, n)), Some((t2, n2))) => {
+                    assert_eq!(
+                        (t.to_bits(), n),
+                        (t2.to_bits(), n2),
+                        "o {o:?} d {d:?} h {h:?}"
+                    );
+                    hits += 1;
+                }
+                (None, None) => misses += 1,
+                _ => panic!("o {o:?} d {d:?} h {h:?}: {got:?} vs {want:?}"),
+            }
+        }
+        assert!(
+            hits > 10_000 && misses > 10_000,
+            "{hits} hits, {misses} misses"
+        );
+    }
 }

@@ -4,7 +4,7 @@
 
 use exograsp_core::Intrinsics;
 
-use crate::geometry::{dot, norm, InfinitePlane, Pose, Shape, Solid, Vec3};
+use crate::geometry::{cuboid_slab, dot, norm, InfinitePlane, Pose, Shape, Solid, Vec3};
 use crate::scene::LABEL_NONE;
 
 /// The ideal render of one frame (row-major, `width * height` long).
@@ -22,8 +22,8 @@ pub struct IdealFrame {
     pub cos_incidence: Vec<f32>,
 }
 
-/// A solid prepared for one camera: the ray origin in its local frame and its bounding sphere in
-/// the camera frame.
+/// A solid prepared for one camera: the ray origin in its local frame, its bounding sphere in
+/// the camera frame, and everything else about it that does not depend on the pixel.
 struct Prepared {
     shape: Shape,
     /// `local_from_camera` rotation is `rotation`ᵀ; the camera centre in local coordinates.
@@ -31,9 +31,12 @@ struct Prepared {
     /// `camera_from_local` rotation.
     rotation: crate::geometry::Rot3,
     bound_centre: Vec3,
-    bound_r2: f64,
+    /// |c|² − r² of the bounding sphere (the constant term of its ray quadratic).
+    bound_c: f64,
+    /// For cuboids: −h − o and h − o per axis (the slab offsets of [`cuboid_slab`]).
+    slab: Option<(Vec3, Vec3, Vec3)>,
     label: u16,
-    /// Conservative pixel rectangle [u0, u1] × [v0, v1] of the bounding sphere's image.
+    /// Conservative pixel rectangle [u0, u1] × [v0, v1] containing the solid's image.
     rect: [f64; 4],
 }
 
@@ -68,9 +71,64 @@ fn sphere_rect(c: Vec3, r: f64, intr: &Intrinsics) -> [f64; 4] {
     ]
 }
 
+/// Half extents of a box about the local origin that contains the shape (`None` for a sphere,
+/// whose [`sphere_rect`] is already exact).
+fn local_box(shape: &Shape) -> Option<Vec3> {
+    match *shape {
+        Shape::Sphere { .. } => None,
+        Shape::Ellipsoid { semi_axes_m } => Some(semi_axes_m),
+        Shape::CappedCylinder {
+            radius_m,
+            half_height_m,
+        } => Some([radius_m, radius_m, half_height_m]),
+        Shape::Cuboid { half_extents_m } => Some(half_extents_m),
+    }
+}
+
+/// Conservative pixel rectangle of the image of the box |p_k| ≤ h_k placed by
+/// `camera_from_local`: the bounding rectangle of its 8 projected corners (perspective
+/// projection maps the box, when entirely in front of the camera, into the convex hull of the
+/// corners' images), with one pixel of margin. `None` when a corner is not in front of the camera.
+fn box_rect(h: Vec3, camera_from_local: &Pose, intr: &Intrinsics) -> Option<[f64; 4]> {
+    let mut r = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0, 1.0] {
+                let p = camera_from_local.transform_point([sx * h[0], sy * h[1], sz * h[2]]);
+                if p[2].is_nan() || p[2] <= 1e-3 {
+                    return None;
+                }
+                let u = intr.cx + intr.fx * p[0] / p[2];
+                let v = intr.cy + intr.fy * p[1] / p[2];
+                r = [r[0].min(u), r[1].max(u), r[2].min(v), r[3].max(v)];
+            }
+        }
+    }
+    Some([r[0] - 1.0, r[1] + 1.0, r[2] - 1.0, r[3] + 1.0])
+}
+
+/// A run of pixels [u0, u1) of one image row whose candidate solids are `first..first + len`
+/// of the row's candidate list.
+struct Segment {
+    u0: usize,
+    u1: usize,
+    first: usize,
+    len: usize,
+}
+
 /// Renders `solids` and `planes` (world frame) seen by a camera at `world_from_camera` with
 /// intrinsics `intr`. Depth is the z coordinate in the camera frame (the quantity a RealSense
 /// depth image stores), not the range along the ray.
+///
+/// Each solid is tested only by the pixels inside a conservative rectangle of its image (its
+/// bounding sphere's, tightened by its bounding box's projected corners). Per image row, the
+/// row is cut at the rectangles' edges into segments with a fixed list of candidate solids,
+/// so the per-pixel loop runs over exactly the candidates, in scene order.
 pub fn render(
     solids: &[Solid],
     planes: &[InfinitePlane],
@@ -84,14 +142,34 @@ pub fn render(
             let camera_from_local = camera_from_world.compose(&s.pose);
             let local_from_camera = camera_from_local.inverse();
             let r = s.shape.bounding_radius_m();
-            let rect = sphere_rect(camera_from_local.translation_m, r, intr);
+            let mut rect = sphere_rect(camera_from_local.translation_m, r, intr);
+            if let Some(b) = local_box(&s.shape).and_then(|h| box_rect(h, &camera_from_local, intr))
+            {
+                rect = [
+                    rect[0].max(b[0]),
+                    rect[1].min(b[1]),
+                    rect[2].max(b[2]),
+                    rect[3].min(b[3]),
+                ];
+            }
+            let o = local_from_camera.translation_m;
+            let slab = match s.shape {
+                Shape::Cuboid { half_extents_m: h } => Some((
+                    h,
+                    [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]],
+                    [h[0] - o[0], h[1] - o[1], h[2] - o[2]],
+                )),
+                _ => None,
+            };
+            let c = camera_from_local.translation_m;
             Prepared {
                 rect,
                 shape: s.shape,
-                origin_local: local_from_camera.translation_m,
+                origin_local: o,
                 rotation: camera_from_local.rotation,
-                bound_centre: camera_from_local.translation_m,
-                bound_r2: r * r,
+                bound_centre: c,
+                bound_c: dot(c, c) - r * r,
+                slab,
                 label: s.label,
             }
         })
@@ -106,75 +184,128 @@ pub fn render(
         })
         .collect();
 
-    let n = intr.width as usize * intr.height as usize;
+    let w = intr.width as usize;
+    let n = w * intr.height as usize;
     let mut depth_m = vec![0.0; n];
     let mut label = vec![LABEL_NONE; n];
     let mut cos_incidence = vec![0.0f32; n];
     const T_MIN: f64 = 1e-6;
-    let mut row_solids: Vec<&Prepared> = Vec::with_capacity(prepared.len());
+    // Normalised x of every column.
+    let xs: Vec<f64> = (0..intr.width)
+        .map(|u| (f64::from(u) - intr.cx) / intr.fx)
+        .collect();
+    let last_u = (w - 1) as f64;
+    // Per row: the candidates' pixel spans [lo, hi], the cut points, the segments and their
+    // candidate lists (reused across rows).
+    let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(prepared.len());
+    let mut cuts: Vec<usize> = Vec::with_capacity(2 * prepared.len() + 2);
+    let mut segments: Vec<Segment> = Vec::with_capacity(2 * prepared.len() + 1);
+    let mut lists: Vec<usize> = Vec::new();
     for v in 0..intr.height {
         let y = (f64::from(v) - intr.cy) / intr.fy;
         let vf = f64::from(v);
-        row_solids.clear();
-        row_solids.extend(
-            prepared
-                .iter()
-                .filter(|p| vf >= p.rect[2] && vf <= p.rect[3]),
-        );
-        for u in 0..intr.width {
-            let uf = f64::from(u);
-            let x = (f64::from(u) - intr.cx) / intr.fx;
-            let d: Vec3 = [x, y, 1.0];
-            let dd = dot(d, d);
-            let mut best_t = f64::INFINITY;
-            let mut best_label = LABEL_NONE;
-            let mut best_normal: Vec3 = [0.0; 3];
-            for p in row_solids
-                .iter()
-                .filter(|p| uf >= p.rect[0] && uf <= p.rect[1])
-            {
-                // Bounding sphere: origin 0, |t·d − c|² = r².
-                let b = dot(d, p.bound_centre);
-                let c = dot(p.bound_centre, p.bound_centre) - p.bound_r2;
-                let disc = b * b - dd * c;
-                if disc < 0.0 {
-                    continue;
-                }
-                let t_far = (b + disc.sqrt()) / dd;
-                let t_near = (b - disc.sqrt()) / dd;
-                if t_far <= T_MIN || t_near >= best_t {
-                    continue;
-                }
-                let d_local = p.rotation.apply_transpose(d);
-                if let Some((t, n_local)) = p.shape.intersect(p.origin_local, d_local, T_MIN) {
-                    if t < best_t {
-                        best_t = t;
-                        best_label = p.label;
-                        best_normal = p.rotation.apply(n_local);
-                    }
-                }
-            }
-            for &(n_c, off, l) in &planes_c {
-                let nd = dot(n_c, d);
-                if nd < 0.0 {
-                    let t = off / nd;
-                    if t > T_MIN && t < best_t {
-                        best_t = t;
-                        best_label = l;
-                        best_normal = n_c;
-                    }
-                }
-            }
-            if best_t.is_finite() {
-                let i = v as usize * intr.width as usize + u as usize;
-                depth_m[i] = best_t;
-                label[i] = best_label;
-                let nn = norm(best_normal);
-                cos_incidence[i] = if nn > 0.0 {
-                    (dot(best_normal, d).abs() / (nn * dd.sqrt())) as f32
+        spans.clear();
+        for (k, p) in prepared.iter().enumerate() {
+            let r = p.rect;
+            // The pixels u with r0 ≤ u ≤ r1 (no pixel if a bound is NaN).
+            if vf >= r[2] && vf <= r[3] && r[0] <= last_u && r[1] >= 0.0 {
+                let lo = if r[0] > 0.0 { r[0].ceil() as usize } else { 0 };
+                let hi = if r[1] < last_u {
+                    r[1].floor() as usize
                 } else {
-                    1.0
+                    w - 1
                 };
+                if lo <= hi {
+                    spans.push((lo, hi, k));
+                }
+            }
+        }
+        cuts.clear();
+        cuts.push(0);
+        cuts.push(w);
+        for &(lo, hi, _) in &spans {
+            cuts.push(lo);
+            cuts.push(hi + 1);
+        }
+        cuts.sort_unstable();
+        cuts.dedup();
+        segments.clear();
+        lists.clear();
+        for c in cuts.windows(2) {
+            let first = lists.len();
+            lists.extend(
+                spans
+                    .iter()
+                    .filter(|&&(lo, hi, _)| lo <= c[0] && c[0] <= hi)
+                    .map(|&(_, _, k)| k),
+            );
+            segments.push(Segment {
+                u0: c[0],
+                u1: c[1],
+                first,
+                len: lists.len() - first,
+            });
+        }
+        let row = v as usize * w;
+        for seg in &segments {
+            let candidates = &lists[seg.first..seg.first + seg.len];
+            for (u, &x) in xs.iter().enumerate().take(seg.u1).skip(seg.u0) {
+                let d: Vec3 = [x, y, 1.0];
+                let dd = dot(d, d);
+                let mut best_t = f64::INFINITY;
+                let mut best_label = LABEL_NONE;
+                let mut best_normal: Vec3 = [0.0; 3];
+                for &k in candidates {
+                    let p = &prepared[k];
+                    // Bounding sphere: origin 0, |t·d − c|² = r².
+                    let b = dot(d, p.bound_centre);
+                    let disc = b * b - dd * p.bound_c;
+                    if disc < 0.0 {
+                        continue;
+                    }
+                    let sq = disc.sqrt();
+                    let t_far = (b + sq) / dd;
+                    let t_near = (b - sq) / dd;
+                    if t_far <= T_MIN || t_near >= best_t {
+                        continue;
+                    }
+                    let d_local = p.rotation.apply_transpose(d);
+                    let hit = match p.slab {
+                        Some((h, lo_off, hi_off)) => {
+                            cuboid_slab(p.origin_local, h, lo_off, hi_off, d_local, T_MIN)
+                        }
+                        None => p.shape.intersect(p.origin_local, d_local, T_MIN),
+                    };
+                    if let Some((t, n_local)) = hit {
+                        if t < best_t {
+                            best_t = t;
+                            best_label = p.label;
+                            best_normal = p.rotation.apply(n_local);
+                        }
+                    }
+                }
+                for &(n_c, off, l) in &planes_c {
+                    let nd = dot(n_c, d);
+                    if nd < 0.0 {
+                        let t = off / nd;
+                        if t > T_MIN && t < best_t {
+                            best_t = t;
+                            best_label = l;
+                            best_normal = n_c;
+                        }
+                    }
+                }
+                if best_t.is_finite() {
+                    let i = row + u;
+                    depth_m[i] = best_t;
+                    label[i] = best_label;
+                    let nn = norm(best_normal);
+                    cos_incidence[i] = if nn > 0.0 {
+                        (dot(best_normal, d).abs() / (nn * dd.sqrt())) as f32
+                    } else {
+                        1.0
+                    };
+                }
             }
         }
     }
@@ -195,6 +326,111 @@ mod tests {
     fn camera_at_origin_looking_x() -> Pose {
         // Camera at the origin looking along world +x.
         Pose::look_at([0.0, 0.0, 1.0], [1.0, 0.0, 1.0], 0.0).unwrap()
+    }
+
+    /// The pre-culling renderer: every solid tested at every pixel (bounding sphere, then the
+    /// shape), in scene order.
+    fn render_every_solid(
+        solids: &[Solid],
+        planes: &[InfinitePlane],
+        world_from_camera: &Pose,
+        intr: &Intrinsics,
+    ) -> IdealFrame {
+        let camera_from_world = world_from_camera.inverse();
+        let n = intr.width as usize * intr.height as usize;
+        let mut f = IdealFrame {
+            width: intr.width,
+            height: intr.height,
+            depth_m: vec![0.0; n],
+            label: vec![LABEL_NONE; n],
+            cos_incidence: vec![0.0; n],
+        };
+        for v in 0..intr.height {
+            for u in 0..intr.width {
+                let d: Vec3 = [
+                    (f64::from(u) - intr.cx) / intr.fx,
+                    (f64::from(v) - intr.cy) / intr.fy,
+                    1.0,
+                ];
+                let dd = dot(d, d);
+                let (mut best_t, mut best_label, mut best_normal) =
+                    (f64::INFINITY, LABEL_NONE, [0.0; 3]);
+                for s in solids {
+                    let camera_from_local = camera_from_world.compose(&s.pose);
+                    let c = camera_from_local.translation_m;
+                    let r = s.shape.bounding_radius_m();
+                    let b = dot(d, c);
+                    let disc = b * b - dd * (dot(c, c) - r * r);
+                    if disc < 0.0 {
+                        continue;
+                    }
+                    let (t_far, t_near) = ((b + disc.sqrt()) / dd, (b - disc.sqrt()) / dd);
+                    if t_far <= 1e-6 || t_near >= best_t {
+                        continue;
+                    }
+                    let o = camera_from_local.inverse().translation_m;
+                    let d_local = camera_from_local.rotation.apply_transpose(d);
+                    if let Some((t, n_local)) = s.shape.intersect(o, d_local, 1e-6) {
+                        if t < best_t {
+                            best_t = t;
+                            best_label = s.label;
+                            best_normal = camera_from_local.rotation.apply(n_local);
+                        }
+                    }
+                }
+                for p in planes {
+                    let n_c = camera_from_world.rotation.apply(p.normal);
+                    let off = p.offset_m - dot(p.normal, world_from_camera.translation_m);
+                    let nd = dot(n_c, d);
+                    if nd < 0.0 {
+                        let t = off / nd;
+                        if t > 1e-6 && t < best_t {
+                            best_t = t;
+                            best_label = p.label;
+                            best_normal = n_c;
+                        }
+                    }
+                }
+                if best_t.is_finite() {
+                    let i = (v * intr.width + u) as usize;
+                    f.depth_m[i] = best_t;
+                    f.label[i] = best_label;
+                    let nn = norm(best_normal);
+                    f.cos_incidence[i] = if nn > 0.0 {
+                        (dot(best_normal, d).abs() / (nn * dd.sqrt())) as f32
+                    } else {
+                        1.0
+                    };
+                }
+            }
+        }
+        f
+    }
+
+    #[test]
+    fn culling_changes_nothing() {
+        // Screen-space culling only skips solids a ray cannot hit: the render equals testing
+        // every solid at every pixel, bit for bit, on seeded scenes (with and without a wall).
+        let intr = crate::d415_intrinsics(160, 120).unwrap();
+        for seed in 0..12u64 {
+            let cfg = crate::SceneConfig {
+                wall: seed % 2 == 1,
+                ..crate::SceneConfig::default()
+            };
+            let mut rng = exograsp_core::rng::Rng::new(seed);
+            let (scene, pose) = crate::generate_scene(&cfg, &mut rng).unwrap();
+            let (solids, planes) = (scene.solids(), scene.planes());
+            let fast = render(&solids, &planes, &pose, &intr);
+            let every = render_every_solid(&solids, &planes, &pose, &intr);
+            assert!(
+                fast.label.iter().any(|&l| l >= 10),
+                "seed {seed}: no object seen"
+            );
+            assert_eq!(fast.label, every.label, "seed {seed}");
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast.depth_m), bits(&every.depth_m), "seed {seed}");
+            assert_eq!(fast.cos_incidence, every.cos_incidence, "seed {seed}");
+        }
     }
 
     #[test]

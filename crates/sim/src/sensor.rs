@@ -195,109 +195,135 @@ impl SensorModel {
         let f = intr.fx;
         let fb_m = f * self.baseline_mm / 1000.0; // disparity d = f·B/z, px
         let z = &ideal.depth_m;
-        let mut out_z: Vec<f64> = z.clone();
-        let mut out_label: Vec<u16> = ideal.label.clone();
-
-        // Discontinuity pixels (4-neighbourhood), and the far side of each for flying pixels.
+        let mut data = vec![0u16; w * h];
+        let mut out_label = vec![LABEL_NONE; w * h];
         let step_m = self.edge_step_mm / 1000.0;
-        let neighbour_far = |i: usize, j: usize| -> bool {
-            z[i] > 0.0 && z[j] > 0.0 && (z[i] - z[j]).abs() > step_m
-        };
+        let edges = self.edge_dropout_probability > 0.0 || self.flying_pixel_probability > 0.0;
 
-        // Occlusion shadows from the right imager, per row.
-        let mut shadow = vec![false; w * h];
-        if self.occlusion_shadows {
-            for v in 0..h {
-                let row = v * w;
+        // Per row: the occlusion shadow (computed from the right) and each pixel's disparity
+        // f·B/z, which the noise below reuses.
+        let mut shadow = vec![false; w];
+        let mut disparity = vec![0.0f64; w];
+        let mut normals = NormalPairs::default();
+        for v in 0..h {
+            let row = v * w;
+            let z_row = &z[row..row + w];
+            if self.occlusion_shadows {
+                // Occlusion shadows from the right imager: background whose ray to the right
+                // imager passes behind a nearer surface to its right.
                 let mut min_proj = f64::INFINITY; // min over u' > u of u' − d(u')
                 for u in (0..w).rev() {
-                    let zi = z[row + u];
+                    let zi = z_row[u];
+                    shadow[u] = false;
                     if zi > 0.0 {
-                        let proj = u as f64 - fb_m / zi;
+                        let d = fb_m / zi;
+                        disparity[u] = d;
+                        let proj = u as f64 - d;
                         if min_proj < proj - 1e-9 {
-                            shadow[row + u] = true;
+                            shadow[u] = true;
                         }
                         min_proj = min_proj.min(proj);
                     }
                 }
             }
-        }
-
-        let mut normals = NormalPairs::default();
-        for v in 0..h {
             for u in 0..w {
-                let i = v * w + u;
-                let zi = z[i];
-                if zi <= 0.0 || shadow[i] {
-                    out_z[i] = 0.0;
+                let i = row + u;
+                let zi = z_row[u];
+                if zi <= 0.0 || shadow[u] {
                     continue;
                 }
                 if f64::from(ideal.cos_incidence[i]) < self.min_cos_incidence {
-                    out_z[i] = 0.0;
                     continue;
                 }
                 if self.dropout_probability > 0.0 && rng.unit_f64() < self.dropout_probability {
-                    out_z[i] = 0.0;
                     continue;
                 }
-                // Discontinuity: the neighbour with the largest step.
-                let mut far_j: Option<usize> = None;
-                if self.edge_dropout_probability > 0.0 || self.flying_pixel_probability > 0.0 {
+                let mut z_out = zi;
+                let mut label = ideal.label[i];
+                let mut flying = false;
+                if edges {
+                    // Discontinuity: the 4-neighbour with the largest step above edge_step_mm
+                    // (the first of left, right, up, down on ties).
                     let mut best = 0.0;
-                    let cands = [
-                        (u > 0).then(|| i - 1),
-                        (u + 1 < w).then(|| i + 1),
-                        (v > 0).then(|| i - w),
-                        (v + 1 < h).then(|| i + w),
-                    ];
-                    for j in cands.into_iter().flatten() {
-                        if neighbour_far(i, j) && (z[i] - z[j]).abs() > best {
-                            best = (z[i] - z[j]).abs();
-                            far_j = Some(j);
+                    let mut far_j = usize::MAX;
+                    let mut check = |j: usize| {
+                        let zj = z[j];
+                        let step = (zi - zj).abs();
+                        if zj > 0.0 && step > step_m && step > best {
+                            best = step;
+                            far_j = j;
                         }
+                    };
+                    if u > 0 {
+                        check(i - 1);
                     }
-                }
-                if let Some(j) = far_j {
-                    if self.edge_dropout_probability > 0.0
-                        && rng.unit_f64() < self.edge_dropout_probability
-                    {
-                        out_z[i] = 0.0;
-                        continue;
+                    if u + 1 < w {
+                        check(i + 1);
                     }
-                    if self.flying_pixel_probability > 0.0
-                        && rng.unit_f64() < self.flying_pixel_probability
-                    {
-                        let a = rng.unit_f64();
-                        let zf = zi + a * (z[j] - zi);
-                        out_z[i] = zf;
-                        // The flying pixel is labelled with the side it is nearer to.
-                        if a > 0.5 {
-                            out_label[i] = ideal.label[j];
+                    if v > 0 {
+                        check(i - w);
+                    }
+                    if v + 1 < h {
+                        check(i + w);
+                    }
+                    if far_j != usize::MAX {
+                        let j = far_j;
+                        if self.edge_dropout_probability > 0.0
+                            && rng.unit_f64() < self.edge_dropout_probability
+                        {
+                            continue;
+                        }
+                        if self.flying_pixel_probability > 0.0
+                            && rng.unit_f64() < self.flying_pixel_probability
+                        {
+                            let a = rng.unit_f64();
+                            z_out = zi + a * (z[j] - zi);
+                            flying = true;
+                            // The flying pixel is labelled with the side it is nearer to.
+                            if a > 0.5 {
+                                label = ideal.label[j];
+                            }
                         }
                     }
                 }
                 if self.subpixel_px > 0.0 {
-                    let d = fb_m / out_z[i] + self.subpixel_px * normals.next(rng);
-                    out_z[i] = if d > 0.0 { fb_m / d } else { 0.0 };
+                    let d0 = if self.occlusion_shadows && !flying {
+                        disparity[u]
+                    } else {
+                        fb_m / z_out
+                    };
+                    let d = d0 + self.subpixel_px * normals.next(rng);
+                    z_out = if d > 0.0 { fb_m / d } else { 0.0 };
                 }
-            }
-        }
-
-        let mut data = vec![0u16; w * h];
-        for i in 0..w * h {
-            let zi = out_z[i];
-            if zi >= self.min_range_m && zi <= self.max_range_m {
-                let q = (zi / self.depth_unit_m).round();
-                if q >= 1.0 && q <= f64::from(u16::MAX) {
-                    data[i] = q as u16;
+                if z_out >= self.min_range_m && z_out <= self.max_range_m {
+                    let q = round_nonnegative(z_out / self.depth_unit_m);
+                    if q >= 1.0 && q <= f64::from(u16::MAX) {
+                        data[i] = q as u16;
+                        out_label[i] = label;
+                    }
                 }
-            }
-            if data[i] == 0 {
-                out_label[i] = LABEL_NONE;
             }
         }
         let depth = DepthImage::new(ideal.width, ideal.height, self.depth_unit_m, data)?;
         Ok((depth, out_label))
+    }
+}
+
+/// `x.round()` (half away from zero) for x ≥ 0, without the libm call `f64::round` compiles to
+/// on baseline x86-64: the integer part by truncation, plus one if the (exactly computed)
+/// fraction is at least ½. Values from 2⁵² on are integers already and, like NaN, go to
+/// `f64::round`.
+#[inline]
+fn round_nonnegative(x: f64) -> f64 {
+    if (0.0..4_503_599_627_370_496.0).contains(&x) {
+        let t = x as i64 as f64;
+        if x - t >= 0.5 {
+            t + 1.0
+        } else {
+            t
+        }
+    } else {
+        x.round()
     }
 }
 
@@ -376,6 +402,35 @@ mod tests {
                 "z={z}: measured {measured:.3} mm, model {expected:.3} mm"
             );
         }
+    }
+
+    #[test]
+    fn round_nonnegative_is_f64_round() {
+        let mut xs = vec![
+            0.0,
+            0.5,
+            1.5,
+            2.5,
+            0.49999999999999994,
+            1.4999999999999998,
+            4503599627370495.5,
+            4503599627370496.0,
+            9007199254740993.0,
+            65535.49999999999,
+            65535.5,
+            f64::INFINITY,
+        ];
+        let mut rng = Rng::new(17);
+        for _ in 0..100_000 {
+            let x = rng.unit_f64() * 70_000.0;
+            xs.push(x);
+            xs.push(x.floor() + 0.5);
+            xs.push(f64::from_bits((x.floor() + 0.5).to_bits() - 1));
+        }
+        for x in xs {
+            assert_eq!(round_nonnegative(x).to_bits(), x.round().to_bits(), "{x}");
+        }
+        assert!(round_nonnegative(f64::NAN).is_nan());
     }
 
     #[test]

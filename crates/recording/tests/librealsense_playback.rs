@@ -60,12 +60,7 @@ fn check_against_pure_rust(name: &str) {
             .filter(|(a, b)| a != b)
             .count();
         assert_eq!(differing, 0, "frame {n}: {differing} pixels differ");
-        assert!(
-            (g.timestamp_s - e.timestamp_s).abs() < 1e-9,
-            "frame {n}: timestamp {} vs {}",
-            g.timestamp_s,
-            e.timestamp_s
-        );
+        assert_eq!(g.timestamp_s, e.timestamp_s, "frame {n}: timestamp");
     }
     let stats = playback.stats();
     assert_eq!(stats.delivered, 9);

@@ -265,6 +265,19 @@ enum State {
     Ended,
 }
 
+/// Milliseconds → seconds as whole seconds + nanoseconds / 10⁹, rounded to the nanosecond: the
+/// arithmetic of a ROS `header.stamp` (what the pure-Rust readers compute), so a frame played by
+/// librealsense (which hands out `300.00000000000006` ms) and the same frame read from the file
+/// carry the same `timestamp_s`. Camera clocks tick in microseconds: nothing is lost.
+pub fn ms_to_s(timestamp_ms: f64) -> f64 {
+    let ns = (timestamp_ms * 1e6).round();
+    if !ns.is_finite() || ns.abs() >= 2f64.powi(53) {
+        return timestamp_ms / 1000.0;
+    }
+    let sec = (ns / 1e9).floor();
+    sec + (ns - sec * 1e9) / 1e9
+}
+
 /// A supervised live stream as a [`DepthSource`].
 pub struct LiveSource<B, C = SystemClock> {
     backend: B,
@@ -411,7 +424,7 @@ impl<B: CameraBackend, C: Clock> LiveSource<B, C> {
             depth,
             intrinsics: raw.intrinsics,
             frame_number: raw.frame_number,
-            timestamp_s: raw.timestamp_ms / 1000.0,
+            timestamp_s: ms_to_s(raw.timestamp_ms),
             origin,
         })
     }
@@ -815,6 +828,17 @@ mod tests {
             (stats.disconnects, stats.reconnects, stats.failed_reopens),
             (1, 1, 4)
         );
+    }
+
+    #[test]
+    fn timestamps_convert_like_a_ros_stamp() {
+        assert_eq!(ms_to_s(300.00000000000006), 0.3);
+        assert_eq!(ms_to_s(600.0000000000001), 0.6);
+        assert_eq!(ms_to_s(1300.0), 1.0 + 300_000_000.0 / 1e9);
+        assert_eq!(ms_to_s(0.0), 0.0);
+        assert_eq!(ms_to_s(1234.5), 1.2345);
+        let global_ms = 1.765e12;
+        assert!((ms_to_s(global_ms) - 1.765e9).abs() < 1e-6);
     }
 
     #[test]

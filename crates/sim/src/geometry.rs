@@ -298,7 +298,7 @@ impl Shape {
             Shape::Cuboid { half_extents_m: h } => {
                 let lo_off = [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]];
                 let hi_off = [h[0] - o[0], h[1] - o[1], h[2] - o[2]];
-                cuboid_slab(o, h, lo_off, hi_off, d, t_min)
+                cuboid_slab(&o, &h, &lo_off, &hi_off, d, t_min)
             }
         }
     }
@@ -313,12 +313,12 @@ impl Shape {
 /// the largest entry and the smallest exit (the first axis wins ties). The axes are evaluated
 /// unrolled and the emptiness of the interval is checked once at the end, which is the same as
 /// checking after every axis (entries only grow, exits only shrink).
-#[inline]
+#[inline(always)]
 pub(crate) fn cuboid_slab(
-    o: Vec3,
-    h: Vec3,
-    lo_off: Vec3,
-    hi_off: Vec3,
+    o: &Vec3,
+    h: &Vec3,
+    lo_off: &Vec3,
+    hi_off: &Vec3,
     d: Vec3,
     t_min: f64,
 ) -> Option<(f64, Vec3)> {

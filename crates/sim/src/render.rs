@@ -33,8 +33,14 @@ struct Prepared {
     bound_centre: Vec3,
     /// |c|² − r² of the bounding sphere (the constant term of its ray quadratic).
     bound_c: f64,
-    /// For cuboids: −h − o and h − o per axis (the slab offsets of [`cuboid_slab`]).
-    slab: Option<(Vec3, Vec3, Vec3)>,
+    /// Whether the shape is a cuboid, tested by [`cuboid_slab`] with the three fields below.
+    cuboid: bool,
+    /// Cuboid half extents h.
+    slab_h: Vec3,
+    /// Cuboid slab offsets −h − o per axis.
+    slab_lo: Vec3,
+    /// Cuboid slab offsets h − o per axis.
+    slab_hi: Vec3,
     label: u16,
     /// Conservative pixel rectangle [u0, u1] × [v0, v1] containing the solid's image.
     rect: [f64; 4],
@@ -153,13 +159,9 @@ pub fn render(
                 ];
             }
             let o = local_from_camera.translation_m;
-            let slab = match s.shape {
-                Shape::Cuboid { half_extents_m: h } => Some((
-                    h,
-                    [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]],
-                    [h[0] - o[0], h[1] - o[1], h[2] - o[2]],
-                )),
-                _ => None,
+            let (cuboid, h) = match s.shape {
+                Shape::Cuboid { half_extents_m } => (true, half_extents_m),
+                _ => (false, [0.0; 3]),
             };
             let c = camera_from_local.translation_m;
             Prepared {
@@ -169,7 +171,10 @@ pub fn render(
                 rotation: camera_from_local.rotation,
                 bound_centre: c,
                 bound_c: dot(c, c) - r * r,
-                slab,
+                cuboid,
+                slab_h: h,
+                slab_lo: [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]],
+                slab_hi: [h[0] - o[0], h[1] - o[1], h[2] - o[2]],
                 label: s.label,
             }
         })
@@ -270,11 +275,17 @@ pub fn render(
                         continue;
                     }
                     let d_local = p.rotation.apply_transpose(d);
-                    let hit = match p.slab {
-                        Some((h, lo_off, hi_off)) => {
-                            cuboid_slab(p.origin_local, h, lo_off, hi_off, d_local, T_MIN)
-                        }
-                        None => p.shape.intersect(p.origin_local, d_local, T_MIN),
+                    let hit = if p.cuboid {
+                        cuboid_slab(
+                            &p.origin_local,
+                            &p.slab_h,
+                            &p.slab_lo,
+                            &p.slab_hi,
+                            d_local,
+                            T_MIN,
+                        )
+                    } else {
+                        p.shape.intersect(p.origin_local, d_local, T_MIN)
                     };
                     if let Some((t, n_local)) = hit {
                         if t < best_t {

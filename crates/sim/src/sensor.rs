@@ -204,10 +204,35 @@ impl SensorModel {
         // f·B/z, which the noise below reuses.
         let mut shadow = vec![false; w];
         let mut disparity = vec![0.0f64; w];
+        // Discontinuity flags of the 4-neighbour pairs (both depths valid, step above
+        // edge_step_mm): `h_step[u]` between u − 1 and u of this row, `up`/`down` between this
+        // row and the previous/next one. Branch-free passes the compiler vectorises; the
+        // per-pixel search for the far neighbour below runs only where a flag is set.
+        let is_step = |a: f64, b: f64| u8::from((a > 0.0) & (b > 0.0) & ((a - b).abs() > step_m));
+        let mut h_step = vec![0u8; w + 1];
+        let mut up = vec![0u8; w];
+        let mut down = vec![0u8; w];
         let mut normals = NormalPairs::default();
         for v in 0..h {
             let row = v * w;
             let z_row = &z[row..row + w];
+            if edges {
+                std::mem::swap(&mut up, &mut down);
+                if v == 0 {
+                    up.fill(0);
+                }
+                if v + 1 < h {
+                    let z_next = &z[row + w..row + 2 * w];
+                    for ((s, &a), &b) in down.iter_mut().zip(z_row).zip(z_next) {
+                        *s = is_step(a, b);
+                    }
+                } else {
+                    down.fill(0);
+                }
+                for ((s, &a), &b) in h_step[1..w].iter_mut().zip(&z_row[1..]).zip(z_row) {
+                    *s = is_step(a, b);
+                }
+            }
             if self.occlusion_shadows {
                 // Occlusion shadows from the right imager: background whose ray to the right
                 // imager passes behind a nearer surface to its right.
@@ -241,7 +266,7 @@ impl SensorModel {
                 let mut z_out = zi;
                 let mut label = ideal.label[i];
                 let mut flying = false;
-                if edges {
+                if edges && (h_step[u] | h_step[u + 1] | up[u] | down[u]) != 0 {
                     // Discontinuity: the 4-neighbour with the largest step above edge_step_mm
                     // (the first of left, right, up, down on ties).
                     let mut best = 0.0;
@@ -298,7 +323,8 @@ impl SensorModel {
                 if z_out >= self.min_range_m && z_out <= self.max_range_m {
                     let q = round_nonnegative(z_out / self.depth_unit_m);
                     if q >= 1.0 && q <= f64::from(u16::MAX) {
-                        data[i] = q as u16;
+                        // In range: the plain conversion, without `as u16`'s saturation.
+                        data[i] = q as i32 as u16;
                         out_label[i] = label;
                     }
                 }

@@ -139,6 +139,8 @@ fn a_truncated_bag_saves_the_good_frames_and_fails() {
     check_folder(&out, saved);
 }
 
+/// Without the feature, a live camera is a clear error (with it, the error is about the camera).
+#[cfg(not(feature = "realsense"))]
 #[test]
 fn a_live_camera_needs_the_feature() {
     let tmp = tempfile::tempdir().unwrap();

@@ -16,8 +16,10 @@ use exograsp_io::{write_atomic, write_depth_png, Overwrite};
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Depth source: `bag:FILE` (a RealSense .bag or .db3), `dir:PATH` (a frame folder) or
-    /// `realsense[:SERIAL]` (a live camera; needs the `realsense` feature).
+    /// Depth source: `bag:FILE` (a RealSense .bag or .db3), `dir:PATH` (a frame folder),
+    /// `realsense[:SERIAL][?width=&height=&fps=&rate=&timeout_ms=&reset=&reconnect=]` (a live
+    /// camera) or `realsense-bag:FILE` (librealsense's own playback); the last two need the
+    /// `realsense` feature (docs/realsense.md).
     #[arg(long, value_name = "SPEC")]
     pub source: String,
     /// Output folder; created if absent, refused if it exists and is not empty.

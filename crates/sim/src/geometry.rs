@@ -298,14 +298,14 @@ impl Shape {
             Shape::Cuboid { half_extents_m: h } => {
                 let lo_off = [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]];
                 let hi_off = [h[0] - o[0], h[1] - o[1], h[2] - o[2]];
-                cuboid_slab(&o, &h, &lo_off, &hi_off, d, t_min)
+                cuboid_slab(&o, &h, &lo_off, &hi_off, d, t_min).map(|(t, f)| (t, face_normal(f)))
             }
         }
     }
 }
 
 /// Nearest intersection t > `t_min` of the ray o + t·d with the box |p_k| ≤ h_k (slab method),
-/// and the outward normal of the face it enters (or leaves, from inside). `lo_off` and `hi_off`
+/// and the face it enters (or leaves, from inside) as an index for [`face_normal`]. `lo_off` and `hi_off`
 /// are −h − o and h − o per axis: they depend on the ray origin only, so a renderer casting many
 /// rays from one camera computes them once per solid.
 ///
@@ -321,7 +321,7 @@ pub(crate) fn cuboid_slab(
     hi_off: &Vec3,
     d: Vec3,
     t_min: f64,
-) -> Option<(f64, Vec3)> {
+) -> Option<(f64, usize)> {
     let mut t_near = f64::NEG_INFINITY;
     let mut t_far = f64::INFINITY;
     let mut axis_near = 0usize;
@@ -362,16 +362,28 @@ pub(crate) fn cuboid_slab(
     if t_near > t_far {
         return None;
     }
-    let (t, axis, sign) = if t_near > t_min {
-        (t_near, axis_near, sign_near)
+    if t_near > t_min {
+        Some((t_near, face(axis_near, sign_near)))
     } else if t_far > t_min {
-        (t_far, axis_far, sign_far)
+        Some((t_far, face(axis_far, sign_far)))
     } else {
-        return None;
-    };
+        None
+    }
+}
+
+/// Index 0..6 of the box face with outward normal `sign`·e_axis, as [`cuboid_slab`] returns it:
+/// 2·axis + (sign > 0).
+#[inline(always)]
+fn face(axis: usize, sign: f64) -> usize {
+    2 * axis + usize::from(sign > 0.0)
+}
+
+/// Outward unit normal (local frame) of box face `face` (see [`cuboid_slab`]).
+#[inline]
+pub(crate) fn face_normal(face: usize) -> Vec3 {
     let mut n = [0.0; 3];
-    n[axis] = sign;
-    Some((t, n))
+    n[face / 2] = if face % 2 == 1 { 1.0 } else { -1.0 };
+    n
 }
 
 /// Smallest root t > t_min of a·t² + 2·b·t + c = 0 (a > 0), if any.

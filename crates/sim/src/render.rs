@@ -4,7 +4,9 @@
 
 use exograsp_core::Intrinsics;
 
-use crate::geometry::{cuboid_slab, dot, norm, InfinitePlane, Pose, Shape, Solid, Vec3};
+use crate::geometry::{
+    cuboid_slab, dot, face_normal, norm, InfinitePlane, Pose, Shape, Solid, Vec3,
+};
 use crate::scene::LABEL_NONE;
 
 /// The ideal render of one frame (row-major, `width * height` long).
@@ -41,6 +43,9 @@ struct Prepared {
     slab_lo: Vec3,
     /// Cuboid slab offsets h − o per axis.
     slab_hi: Vec3,
+    /// Cuboid face normals in the camera frame (`rotation` applied to [`face_normal`]) and
+    /// their norms, per face index of [`cuboid_slab`].
+    face_normals_c: [(Vec3, f64); 6],
     label: u16,
     /// Conservative pixel rectangle [u0, u1] × [v0, v1] containing the solid's image.
     rect: [f64; 4],
@@ -175,17 +180,21 @@ pub fn render(
                 slab_h: h,
                 slab_lo: [-h[0] - o[0], -h[1] - o[1], -h[2] - o[2]],
                 slab_hi: [h[0] - o[0], h[1] - o[1], h[2] - o[2]],
+                face_normals_c: std::array::from_fn(|f| {
+                    let n = camera_from_local.rotation.apply(face_normal(f));
+                    (n, norm(n))
+                }),
                 label: s.label,
             }
         })
         .collect();
     // Planes in the camera frame: n_c·p = offset − n_w·t_wc.
-    let planes_c: Vec<(Vec3, f64, u16)> = planes
+    let planes_c: Vec<(Vec3, f64, f64, u16)> = planes
         .iter()
         .map(|p| {
             let n_c = camera_from_world.rotation.apply(p.normal);
             let off = p.offset_m - dot(p.normal, world_from_camera.translation_m);
-            (n_c, off, p.label)
+            (n_c, norm(n_c), off, p.label)
         })
         .collect();
 
@@ -260,6 +269,8 @@ pub fn render(
                 let mut best_t = f64::INFINITY;
                 let mut best_label = LABEL_NONE;
                 let mut best_normal: Vec3 = [0.0; 3];
+                // ‖best_normal‖ when known ahead (cuboid faces, planes), else NaN.
+                let mut best_norm = f64::NAN;
                 for &k in candidates {
                     let p = &prepared[k];
                     // Bounding sphere: origin 0, |t·d − c|² = r².
@@ -275,27 +286,34 @@ pub fn render(
                         continue;
                     }
                     let d_local = p.rotation.apply_transpose(d);
-                    let hit = if p.cuboid {
-                        cuboid_slab(
+                    if p.cuboid {
+                        let hit = cuboid_slab(
                             &p.origin_local,
                             &p.slab_h,
                             &p.slab_lo,
                             &p.slab_hi,
                             d_local,
                             T_MIN,
-                        )
-                    } else {
+                        );
+                        if let Some((t, f)) = hit {
+                            if t < best_t {
+                                best_t = t;
+                                best_label = p.label;
+                                (best_normal, best_norm) = p.face_normals_c[f];
+                            }
+                        }
+                    } else if let Some((t, n_local)) =
                         p.shape.intersect(p.origin_local, d_local, T_MIN)
-                    };
-                    if let Some((t, n_local)) = hit {
+                    {
                         if t < best_t {
                             best_t = t;
                             best_label = p.label;
                             best_normal = p.rotation.apply(n_local);
+                            best_norm = f64::NAN;
                         }
                     }
                 }
-                for &(n_c, off, l) in &planes_c {
+                for &(n_c, nn_c, off, l) in &planes_c {
                     let nd = dot(n_c, d);
                     if nd < 0.0 {
                         let t = off / nd;
@@ -303,6 +321,7 @@ pub fn render(
                             best_t = t;
                             best_label = l;
                             best_normal = n_c;
+                            best_norm = nn_c;
                         }
                     }
                 }
@@ -310,7 +329,11 @@ pub fn render(
                     let i = row + u;
                     depth_m[i] = best_t;
                     label[i] = best_label;
-                    let nn = norm(best_normal);
+                    let nn = if best_norm.is_nan() {
+                        norm(best_normal)
+                    } else {
+                        best_norm
+                    };
                     cos_incidence[i] = if nn > 0.0 {
                         (dot(best_normal, d).abs() / (nn * dd.sqrt())) as f32
                     } else {

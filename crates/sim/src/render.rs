@@ -214,7 +214,7 @@ pub fn render(
     let mut spans: Vec<(usize, usize, usize)> = Vec::with_capacity(prepared.len());
     let mut cuts: Vec<usize> = Vec::with_capacity(2 * prepared.len() + 2);
     let mut segments: Vec<Segment> = Vec::with_capacity(2 * prepared.len() + 1);
-    let mut lists: Vec<usize> = Vec::new();
+    let mut lists: Vec<&Prepared> = Vec::new();
     for v in 0..intr.height {
         let y = (f64::from(v) - intr.cy) / intr.fy;
         let vf = f64::from(v);
@@ -251,7 +251,7 @@ pub fn render(
                 spans
                     .iter()
                     .filter(|&&(lo, hi, _)| lo <= c[0] && c[0] <= hi)
-                    .map(|&(_, _, k)| k),
+                    .map(|&(_, _, k)| &prepared[k]),
             );
             segments.push(Segment {
                 u0: c[0],
@@ -263,7 +263,7 @@ pub fn render(
         let row = v as usize * w;
         for seg in &segments {
             let candidates = &lists[seg.first..seg.first + seg.len];
-            for (u, &x) in xs.iter().enumerate().take(seg.u1).skip(seg.u0) {
+            for (u, &x) in (seg.u0..seg.u1).zip(&xs[seg.u0..seg.u1]) {
                 let d: Vec3 = [x, y, 1.0];
                 let dd = dot(d, d);
                 let mut best_t = f64::INFINITY;
@@ -271,8 +271,7 @@ pub fn render(
                 let mut best_normal: Vec3 = [0.0; 3];
                 // ‖best_normal‖ when known ahead (cuboid faces, planes), else NaN.
                 let mut best_norm = f64::NAN;
-                for &k in candidates {
-                    let p = &prepared[k];
+                for &p in candidates {
                     // Bounding sphere: origin 0, |t·d − c|² = r².
                     let b = dot(d, p.bound_centre);
                     let disc = b * b - dd * p.bound_c;

@@ -1,7 +1,8 @@
 //! How much visualisation costs per 640×480 frame, next to the detection itself, on the real
 //! UOIS fixture frame `image_0000`: the loop-side cost with [`Offload`] is what `run` pays.
 //!
-//! `cargo bench -p exograsp-viz --bench render`
+//! `cargo bench -p exograsp-viz --bench render` (add `--features rerun` for the Rerun rows;
+//! `benches/run_rate.py` measures whole `exograsp run`s with and without visualisation).
 
 use std::path::Path;
 
@@ -159,4 +160,34 @@ fn loop_side_offload_submit(b: Bencher) {
             f.detection.clone(),
         )))
     });
+}
+
+/// With `--features rerun`: what `exograsp run` pays per frame with `--rerun-save` on (the
+/// snapshot of depth, cloud, labels, confidences and detection handed to the logger thread).
+#[cfg(feature = "rerun")]
+#[divan::bench(sample_count = 50)]
+fn rerun_capture_loop_side(b: Bencher) {
+    use exograsp_viz::rerun_log::FrameData;
+    let f = frame();
+    b.bench_local(|| black_box(FrameData::capture(&f.det, &f.depth, &f.intr, &f.detection)));
+}
+
+/// With `--features rerun`: the logger thread's work per frame (label image, every entity of
+/// `rerun_log`), streaming to an `.rrd` file (encoding and writing continue on Rerun's own
+/// threads).
+#[cfg(feature = "rerun")]
+#[divan::bench(sample_count = 30)]
+fn rerun_log_frame_to_file(b: Bencher) {
+    use exograsp_viz::rerun_log::{FrameData, RerunLogger};
+    let f = frame();
+    let data = FrameData::capture(&f.det, &f.depth, &f.intr, &f.detection);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let log = RerunLogger::save(&dir.path().join("bench.rrd")).expect("rrd");
+    let mut i = 0i64;
+    b.bench_local(|| {
+        log.set_time(Some(i), None);
+        i += 1;
+        log.log_frame(&data, Some(400.0)).expect("log");
+    });
+    log.flush().expect("flush");
 }

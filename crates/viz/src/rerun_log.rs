@@ -51,7 +51,7 @@ use exograsp_core::cloud::PointCloud;
 use exograsp_core::{DepthImage, Detection, Detector, Intrinsics, Status};
 use exograsp_core::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
 
-use crate::color::{cluster_color, colormap, label_color, Rgb};
+use crate::color::{cluster_color, colormap, Rgb};
 use crate::error::VizError;
 
 /// Number of cluster classes named in the annotation context (clusters beyond keep their ids

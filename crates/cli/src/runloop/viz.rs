@@ -37,6 +37,7 @@ const NOT_BUILT: &str = "this exograsp was built without Rerun support (cargo fe
 
 impl RerunArgs {
     /// Whether any Rerun output was asked for.
+    #[cfg_attr(feature = "rerun", allow(dead_code))]
     pub fn wanted(&self) -> bool {
         self.rerun || self.rerun_save.is_some()
     }

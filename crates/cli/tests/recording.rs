@@ -150,3 +150,24 @@ fn a_live_camera_needs_the_feature() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("`realsense` feature"), "{err}");
 }
+
+/// `detect` and `run` take the same live-camera specs as `record` (and say the same without the
+/// feature), rather than mistaking them for folder names.
+#[cfg(not(feature = "realsense"))]
+#[test]
+fn detect_and_run_accept_live_camera_specs() {
+    for args in [
+        vec!["detect", "--source", "realsense:123456?fps=90"],
+        vec!["run", "--source", "realsense?rate=10", "--mode", "vision"],
+        vec!["run", "--source", "realsense-bag:x.bag", "--mode", "vision"],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_exograsp"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("`realsense` feature"), "{args:?}: {err}");
+        assert!(!err.contains("not a directory"), "{args:?}: {err}");
+    }
+}

@@ -73,8 +73,10 @@ pub struct Args {
     pub overwrite: bool,
     #[command(flatten)]
     pub rerun: RerunArgs,
-    /// Read frames from a source instead of files: `bag:FILE` (RealSense .bag / .db3) or
-    /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one).
+    /// Read frames from a source instead of files: `bag:FILE` (RealSense .bag / .db3),
+    /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one), or with the `realsense`
+    /// feature `realsense[:SERIAL][?OPTIONS]` (a live camera) / `realsense-bag:FILE`
+    /// (librealsense playback; docs/realsense.md).
     #[arg(long, value_name = "SPEC", conflicts_with = "frames")]
     pub source: Option<String>,
     /// Depth frames: 16-bit PNG or .npy (uint16 / float32 metres); a directory means every

@@ -56,8 +56,10 @@ pub enum Mode {
 /// Arguments of `exograsp run`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// Depth source: `dir:PATH` or PATH (frame folder), `bag:FILE`, `sim:approach[:OBJECT]`.
-    /// Optional in the force and button modes.
+    /// Depth source: `dir:PATH` or PATH (frame folder), `bag:FILE`, `sim:approach[:OBJECT]`,
+    /// `realsense[:SERIAL][?OPTIONS]` (a live camera) or `realsense-bag:FILE` (librealsense
+    /// playback); the last two need the `realsense` feature (docs/realsense.md). Optional in the
+    /// force and button modes.
     #[arg(long, value_name = "SRC")]
     pub source: Option<String>,
     /// Control mode.

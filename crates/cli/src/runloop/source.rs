@@ -107,6 +107,15 @@ impl FeedSpec {
             );
             return Ok(FeedSpec::Recording(spec.to_string()));
         }
+        // Live cameras and librealsense playback: `open_source` parses the rest (and says so
+        // when the binary was built without the `realsense` feature).
+        if spec == "realsense"
+            || spec.starts_with("realsense:")
+            || spec.starts_with("realsense?")
+            || spec.starts_with("realsense-bag:")
+        {
+            return Ok(FeedSpec::Recording(spec.to_string()));
+        }
         let dir = spec.strip_prefix("dir:").unwrap_or(spec);
         anyhow::ensure!(
             !dir.is_empty(),
@@ -116,7 +125,8 @@ impl FeedSpec {
         anyhow::ensure!(
             path.is_dir(),
             "--source {spec}: not a directory; expected a frame folder (`dir:PATH` or PATH), \
-             `bag:FILE` or `sim:approach[:OBJECT]`"
+             `bag:FILE`, `sim:approach[:OBJECT]`, `realsense[:SERIAL][?OPTIONS]` or \
+             `realsense-bag:FILE`"
         );
         Ok(FeedSpec::Folder {
             dir: path,

@@ -230,6 +230,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         width,
         height,
         dwell_s: a.sim_dwell_s,
+        min_target_px: exograsp_sim::min_target_px(&detect),
     };
     let feed = match &a.source {
         Some(s) => Some(match FeedSpec::parse(s, sim)? {

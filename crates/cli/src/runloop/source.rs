@@ -62,6 +62,10 @@ pub struct SimSpec {
     /// After the approach the camera stays at the last pose for this long, s (the user holds
     /// the object); frames keep coming at `fps`.
     pub dwell_s: f64,
+    /// Fewest visible pixels for an object to be the ground truth's target: the detector's
+    /// `target.min_cluster_points` × `cloud.decimation`² (`exograsp_sim::min_target_px` of the
+    /// run's own detector configuration).
+    pub min_target_px: usize,
 }
 
 /// A source, as given on the command line; opened where it is read (the producer thread).
@@ -252,7 +256,7 @@ impl SimFeed {
             sensor: SensorModel::d415(),
             intrinsics: d415_intrinsics(s.width, s.height)
                 .map_err(|e| anyhow::anyhow!("--sim-size: {e}"))?,
-            min_visible_px: exograsp_sim::DEFAULT_MIN_VISIBLE_PX,
+            min_visible_px: s.min_target_px,
             seed: s.seed,
             approached: vec![object],
         };

@@ -86,13 +86,18 @@ fn stage_cloud(bencher: divan::Bencher) {
     bencher.bench_local(|| cloud.build(&depth, &intr, &cfg.cloud));
 }
 
+/// The default cloud of frame 0 and the default configuration, for the stage benches.
+fn default_cloud() -> (PointCloud, DetectConfig) {
+    let cfg = DetectConfig::default();
+    let mut cloud = PointCloud::default();
+    cloud.build(&load(FRAMES[0]), &intrinsics(), &cfg.cloud);
+    (cloud, cfg)
+}
+
 /// Part of stage 2: the ε-grid alone (cell keys, radix sort, neighbourhood runs).
 #[divan::bench]
 fn stage_grid_build(bencher: divan::Bencher) {
-    let depth = load(FRAMES[0]);
-    let cfg = DetectConfig::default();
-    let mut cloud = PointCloud::default();
-    cloud.build(&depth, &intrinsics(), &cfg.cloud);
+    let (cloud, cfg) = default_cloud();
     let mut grid = Grid::default();
     bencher.bench_local(|| grid.build(&cloud.x, &cloud.y, &cloud.z, cfg.density.epsilon_mm as f32));
 }
@@ -100,10 +105,7 @@ fn stage_grid_build(bencher: divan::Bencher) {
 /// Stage 2 alone: grid + exact densities + confidence order.
 #[divan::bench]
 fn stage_density(bencher: divan::Bencher) {
-    let depth = load(FRAMES[0]);
-    let cfg = DetectConfig::default();
-    let mut cloud = PointCloud::default();
-    cloud.build(&depth, &intrinsics(), &cfg.cloud);
+    let (cloud, cfg) = default_cloud();
     let mut grid = Grid::default();
     let mut density = Density::default();
     bencher.bench_local(|| {
@@ -115,10 +117,7 @@ fn stage_density(bencher: divan::Bencher) {
 /// Stage 3 alone: PROSAC + refit.
 #[divan::bench]
 fn stage_prosac(bencher: divan::Bencher) {
-    let depth = load(FRAMES[0]);
-    let cfg = DetectConfig::default();
-    let mut cloud = PointCloud::default();
-    cloud.build(&depth, &intrinsics(), &cfg.cloud);
+    let (cloud, cfg) = default_cloud();
     let mut grid = Grid::default();
     let mut density = Density::default();
     grid.build(&cloud.x, &cloud.y, &cloud.z, cfg.density.epsilon_mm as f32);

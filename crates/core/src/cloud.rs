@@ -68,6 +68,34 @@ impl PointCloud {
         self.decimation
     }
 
+    /// Per-pixel image of per-point values: `out[v·w + u] = point_values[p]` for the point p
+    /// that stands for pixel (u, v) ([`PointCloud::point_of_pixel`]), `empty` elsewhere; `out`
+    /// is resized to width × height of `depth`. Returns false, leaving every pixel `empty`, when
+    /// `depth` is not the frame the cloud was built from or `point_values` has not one value per
+    /// point. (The label image of `exograsp detect --labels-out` is this with the point labels.)
+    pub fn pixel_image(
+        &self,
+        depth: &DepthImage,
+        point_values: &[u16],
+        empty: u16,
+        out: &mut Vec<u16>,
+    ) -> bool {
+        let (w, h) = (depth.width, depth.height);
+        out.clear();
+        out.resize(w as usize * h as usize, empty);
+        if self.image_size() != (w, h) || point_values.len() != self.len() {
+            return false;
+        }
+        for v in 0..h {
+            for u in 0..w {
+                if let Some(p) = self.point_of_pixel(depth, u, v) {
+                    out[(v * w + u) as usize] = point_values[p];
+                }
+            }
+        }
+        true
+    }
+
     /// The point that stands for pixel (u, v), if the pixel has a valid depth that became (part
     /// of) a point: with decimation, every valid pixel of a block maps to the block's point; with
     /// voxels, to its voxel's point.

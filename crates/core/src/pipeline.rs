@@ -325,18 +325,7 @@ impl Detector {
     /// 1 plane, 2 DBSCAN noise, 3 + k cluster k. With decimation or voxels every valid pixel a
     /// point stands for carries its label. `out` is resized to width × height.
     pub fn label_image(&self, depth: &DepthImage, out: &mut Vec<u16>) {
-        let (w, h) = (depth.width, depth.height);
-        out.clear();
-        out.resize(w as usize * h as usize, LABEL_NONE);
-        if self.cloud.image_size() != (w, h) || self.point_labels.len() != self.cloud.len() {
-            return;
-        }
-        for v in 0..h {
-            for u in 0..w {
-                if let Some(p) = self.cloud.point_of_pixel(depth, u, v) {
-                    out[(v * w + u) as usize] = self.point_labels[p];
-                }
-            }
-        }
+        self.cloud
+            .pixel_image(depth, &self.point_labels, LABEL_NONE, out);
     }
 }

@@ -135,17 +135,12 @@ impl FrameData {
     /// valid pixel a point stands for carries the point's label. Empty if the cloud was not
     /// built from this image.
     pub fn label_image(&self) -> Vec<u16> {
-        let (w, h) = (self.depth.width, self.depth.height);
-        if self.cloud.image_size() != (w, h) || self.point_labels.len() != self.cloud.len() {
-            return Vec::new();
-        }
-        let mut out = vec![LABEL_NONE; w as usize * h as usize];
-        for v in 0..h {
-            for u in 0..w {
-                if let Some(p) = self.cloud.point_of_pixel(&self.depth, u, v) {
-                    out[(v * w + u) as usize] = self.point_labels[p];
-                }
-            }
+        let mut out = Vec::new();
+        if !self
+            .cloud
+            .pixel_image(&self.depth, &self.point_labels, LABEL_NONE, &mut out)
+        {
+            out.clear();
         }
         out
     }

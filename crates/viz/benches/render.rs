@@ -89,10 +89,10 @@ fn overlay_640x480(b: Bencher) {
     });
 }
 
-#[divan::bench(sample_count = 30)]
-fn overlay_png_encode(b: Bencher) {
+/// The overlay of the fixture frame with the default info and style.
+fn default_overlay() -> exograsp_viz::RgbImage {
     let f = frame();
-    let img = render_overlay(
+    render_overlay(
         &f.depth,
         &f.intr,
         &f.labels,
@@ -100,22 +100,18 @@ fn overlay_png_encode(b: Bencher) {
         &OverlayInfo::default(),
         &OverlayStyle::default(),
     )
-    .expect("overlay");
+    .expect("overlay")
+}
+
+#[divan::bench(sample_count = 30)]
+fn overlay_png_encode(b: Bencher) {
+    let img = default_overlay();
     b.bench_local(|| black_box(img.encode_png().expect("png")));
 }
 
 #[divan::bench(sample_count = 30)]
 fn overlay_png_encode_fast(b: Bencher) {
-    let f = frame();
-    let img = render_overlay(
-        &f.depth,
-        &f.intr,
-        &f.labels,
-        &f.detection,
-        &OverlayInfo::default(),
-        &OverlayStyle::default(),
-    )
-    .expect("overlay");
+    let img = default_overlay();
     b.bench_local(|| black_box(img.encode_png_with(PngSpeed::Fast).expect("png")));
 }
 

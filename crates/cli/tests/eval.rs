@@ -217,3 +217,64 @@ fn wrong_input_is_a_clear_error() {
     ]));
     assert!(e.contains("nope"), "{e}");
 }
+
+/// `exograsp sim SIM_ARGS --out DIR`, then `exograsp eval EVAL DIR --format json` with the
+/// default detector: the report.
+fn generate_and_score(sim_args: &[&str], eval: &str) -> serde_json::Value {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = tmp.path().join("set");
+    let set = set.to_str().unwrap();
+    let mut args = vec!["sim"];
+    args.extend_from_slice(sim_args);
+    args.extend_from_slice(&["--out", set]);
+    ok(&exograsp(&args));
+    serde_json::from_str(&ok(&exograsp(&["eval", eval, set, "--format", "json"]))).unwrap()
+}
+
+/// The first 100 scenes of the target-accuracy benchmark set (`scripts/eval/benchmark.sh`:
+/// `sim scenes --count 1000 --seed 11`, 640×480; scene i depends only on the seed and i, so these
+/// are byte for byte the set's first 100) scored with the default detector, as a user would: the
+/// regression guard for the README's figure (0.981 on all 1000 scenes). Today these 100 give
+/// target accuracy 0.96 (96/100), plane IoU 0.982, instance recall 0.962 (228/237); the floors
+/// below allow one more miss, not a regression.
+#[test]
+fn benchmark_slice_scores_with_the_defaults() {
+    let report = generate_and_score(&["scenes", "--count", "100", "--seed", "11"], "accuracy");
+    let s = &report["runs"][0]["sets"][0]["report"]["summary"];
+    assert_eq!(s["frames"], 100, "{s}");
+    let acc = s["target_accuracy"].as_f64().unwrap();
+    let plane = s["plane_iou_mean"].as_f64().unwrap();
+    let recall = s["instance_recall"].as_f64().unwrap();
+    assert!(acc >= 0.95, "target accuracy {acc}: {s}");
+    assert!(plane >= 0.97, "plane IoU {plane}: {s}");
+    assert!(recall >= 0.94, "instance recall {recall}: {s}");
+}
+
+/// Two approach sequences of the paper's RSR protocol at full size (640×480, 100 frames at 10 fps,
+/// the object alone on the table), one seen and one unseen object, scored with the default
+/// detector: the regression guard for the README's RSR figures. Today both reconstruct the object
+/// in 5 of 5 keyframes; a floor of 4 of 5 each.
+#[test]
+fn rsr_slice_scores_with_the_defaults() {
+    let report = generate_and_score(
+        &["approach", "--objects", "banana,coffee_can", "--seed", "1"],
+        "rsr",
+    );
+    let text = report.to_string();
+    let groups = &report["runs"][0]["report"]["groups"];
+    let group = |name: &str| {
+        groups
+            .as_array()
+            .unwrap_or_else(|| panic!("no groups: {text}"))
+            .iter()
+            .find(|g| g["name"] == name)
+            .unwrap_or_else(|| panic!("no group {name}: {text}"))
+    };
+    for name in ["seen", "unseen"] {
+        let g = group(name);
+        assert_eq!(g["sequences"], 1, "{g}");
+        assert_eq!(g["keyframes"], 5, "{g}");
+        let successes = g["successes"].as_u64().unwrap();
+        assert!(successes >= 4, "{name}: {successes} of 5 keyframes: {g}");
+    }
+}

@@ -481,6 +481,42 @@ fn mismatched_intrinsics_missing_intrinsics_and_no_plane() {
 }
 
 #[test]
+fn no_frames_is_an_error_that_creates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let labels = tmp.path().join("labels");
+    let missing_bag = tmp.path().join("missing.bag");
+    for (input, says) in [
+        (
+            vec![empty.to_str().unwrap().to_string()],
+            "no depth images in this directory",
+        ),
+        (vec![], "no frames given"),
+        (
+            vec![
+                "--source".to_string(),
+                format!("bag:{}", missing_bag.display()),
+            ],
+            "missing.bag",
+        ),
+    ] {
+        let out = exe()
+            .arg("detect")
+            .arg("--labels-out")
+            .arg(&labels)
+            .args(&input)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{input:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{input:?}: {err}");
+        // The label folder is made only for a run that has frames.
+        assert!(!labels.exists(), "{input:?}");
+    }
+}
+
+#[test]
 fn float_npy_with_nan_is_read_as_unknown_depth() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();

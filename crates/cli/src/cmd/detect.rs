@@ -231,10 +231,35 @@ fn run_one(
     Ok(detection_json(name, &d))
 }
 
+/// Where `detect` reads its frames.
+enum Input {
+    /// `--source SPEC`.
+    Source(Box<dyn exograsp_io::source::DepthSource>),
+    /// Depth images, directories expanded.
+    Paths(Vec<std::path::PathBuf>),
+}
+
 /// Runs `exograsp detect`.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let cfg = args.frames_from.config()?;
     let given = args.frames_from.intrinsics_file()?;
+    // The input first: nothing is created (label folder, .rrd) for a run that has no frames.
+    let input = match &args.source {
+        Some(spec) => Input::Source(exograsp_recording::open_source(spec)?),
+        None => {
+            anyhow::ensure!(
+                !args.frames.is_empty(),
+                "no frames given: pass depth images or directories (or --source)"
+            );
+            let paths = exograsp_io::frames::expand_frame_args(&args.frames)?;
+            anyhow::ensure!(
+                !paths.is_empty(),
+                "no depth images found in the given directories"
+            );
+            Input::Paths(paths)
+        }
+    };
+    let mut det = Detector::new(cfg)?;
     let labels_dir = match &args.labels_out {
         Some(d) => {
             std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;
@@ -248,7 +273,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Overwrite::Refuse
     };
     let labels = labels_dir.map(|d| (d, overwrite));
-    let mut det = Detector::new(cfg)?;
     let viz = open_detect(&args.rerun, args.overwrite)?;
     let mut outputs = Outputs {
         labels,
@@ -268,9 +292,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             Ok(())
         };
 
-    if let Some(spec) = &args.source {
-        let mut src = exograsp_recording::open_source(spec)?;
-        loop {
+    match input {
+        Input::Source(mut src) => loop {
             match src.next_frame() {
                 Ok(Some(Frame {
                     mut depth,
@@ -306,58 +329,50 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                     }
                 }
             }
-        }
-    } else {
-        anyhow::ensure!(
-            !args.frames.is_empty(),
-            "no frames given: pass depth images or directories (or --source)"
-        );
-        let paths = exograsp_io::frames::expand_frame_args(&args.frames)?;
-        anyhow::ensure!(
-            !paths.is_empty(),
-            "no depth images found in the given directories"
-        );
-        let bar = if paths.len() > 1 && std::io::stderr().is_terminal() {
-            let b = indicatif::ProgressBar::new(paths.len() as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} frames {elapsed} (eta {eta})",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            Some(b)
-        } else {
-            None
-        };
-        for path in &paths {
-            let name = path.display().to_string();
-            let v = match load_frame(given.as_ref(), path, args.frames_from.depth_unit) {
-                Ok((depth, intr)) => run_one(
-                    &mut det,
-                    &mut clock,
-                    index,
-                    &name,
-                    &depth,
-                    &intr,
-                    &mut outputs,
-                )
-                .unwrap_or_else(|e| {
-                    failed += 1;
-                    error_json(&name, &e)
-                }),
-                Err(e) => {
-                    failed += 1;
-                    error_json(&name, &e)
-                }
+        },
+        Input::Paths(paths) => {
+            let bar = if paths.len() > 1 && std::io::stderr().is_terminal() {
+                let b = indicatif::ProgressBar::new(paths.len() as u64);
+                b.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} frames {elapsed} (eta {eta})",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                Some(b)
+            } else {
+                None
             };
-            emit(&mut out, v)?;
-            index += 1;
-            if let Some(b) = &bar {
-                b.inc(1);
+            for path in &paths {
+                let name = path.display().to_string();
+                let v = match load_frame(given.as_ref(), path, args.frames_from.depth_unit) {
+                    Ok((depth, intr)) => run_one(
+                        &mut det,
+                        &mut clock,
+                        index,
+                        &name,
+                        &depth,
+                        &intr,
+                        &mut outputs,
+                    )
+                    .unwrap_or_else(|e| {
+                        failed += 1;
+                        error_json(&name, &e)
+                    }),
+                    Err(e) => {
+                        failed += 1;
+                        error_json(&name, &e)
+                    }
+                };
+                emit(&mut out, v)?;
+                index += 1;
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
             }
-        }
-        if let Some(b) = bar {
-            b.finish_and_clear();
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
         }
     }
     if let Some(v) = viz {

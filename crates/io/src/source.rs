@@ -41,4 +41,29 @@ pub trait DepthSource {
     fn nominal_fps(&self) -> Option<f64> {
         None
     }
+
+    /// Counters of a live stream so far (frames delivered, duplicates, timeouts, reconnects);
+    /// `None` for sources that have none (files, recordings).
+    fn stream_stats(&self) -> Option<StreamStats> {
+        None
+    }
+}
+
+/// Counters of a live stream, for logs and the end-of-run summary.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StreamStats {
+    /// Frames handed on.
+    pub delivered: u64,
+    /// Frames dropped as duplicates of the previous one.
+    pub duplicates: u64,
+    /// Frames dropped to keep to `rate`.
+    pub rate_skipped: u64,
+    /// Frame waits that timed out.
+    pub timeouts: u64,
+    /// Times the stream was lost (disconnect or repeated timeouts).
+    pub disconnects: u64,
+    /// Successful reopens after a loss.
+    pub reconnects: u64,
+    /// Failed reopen attempts.
+    pub failed_reopens: u64,
 }

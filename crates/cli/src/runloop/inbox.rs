@@ -15,6 +15,8 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use exograsp_io::source::StreamStats;
+
 use super::source::{FeedFrame, FeedSpec, FrameFeed};
 
 /// A frame handed to the loop.
@@ -39,6 +41,9 @@ pub struct InboxStats {
     pub stalled: u64,
     /// Recoverable source errors (frames skipped).
     pub source_errors: u64,
+    /// A live camera's own counters (duplicates, timeouts, reconnects), as of the last read.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<StreamStats>,
 }
 
 /// What the loop gets from one poll.
@@ -79,19 +84,26 @@ impl VirtualInbox {
         fps: Option<f64>,
         stall_after: Option<u64>,
     ) -> anyhow::Result<Self> {
-        Ok(Self {
-            feed: spec.open(fps)?,
+        Ok(Self::with_feed(spec.open(fps)?, stall_after))
+    }
+
+    /// Delivers from an opened feed.
+    pub fn with_feed(feed: Box<dyn FrameFeed>, stall_after: Option<u64>) -> Self {
+        Self {
+            feed,
             next: None,
             ended: None,
             stall_after,
             stats: InboxStats::default(),
             errors: Vec::new(),
-        })
+        }
     }
 
     fn fill(&mut self) {
         while self.next.is_none() && self.ended.is_none() {
-            match self.feed.next_frame() {
+            let next = self.feed.next_frame();
+            self.stats.camera = self.feed.stream_stats();
+            match next {
                 Ok(Some(f)) => {
                     self.stats.read += 1;
                     self.next = Some(f);
@@ -231,6 +243,7 @@ fn produce(sh: &Shared, feed: &mut dyn FrameFeed, stall_after: Option<u64>, star
         }
         let next = feed.next_frame();
         let mut slot = sh.lock();
+        slot.stats.camera = feed.stream_stats();
         match next {
             Ok(Some(f)) => {
                 slot.stats.read += 1;
@@ -329,5 +342,71 @@ impl Drop for ThreadInbox {
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use exograsp_core::{DepthImage, Intrinsics};
+    use exograsp_io::source::{Frame, SourceError};
+
+    use super::*;
+
+    /// Three frames at 10 Hz from a "camera" that counts one duplicate per frame handed on.
+    struct FakeCamera {
+        sent: u64,
+    }
+
+    impl FrameFeed for FakeCamera {
+        fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
+            if self.sent == 3 {
+                return Ok(None);
+            }
+            self.sent += 1;
+            let frame = Frame {
+                depth: DepthImage::new(2, 1, 0.001, vec![500, 500]).unwrap(),
+                intrinsics: Intrinsics {
+                    width: 2,
+                    height: 1,
+                    fx: 1.0,
+                    fy: 1.0,
+                    cx: 0.5,
+                    cy: 0.0,
+                },
+                frame_number: self.sent,
+                timestamp_s: self.sent as f64 / 10.0,
+                origin: "fake".into(),
+            };
+            Ok(Some(FeedFrame {
+                frame,
+                due_s: (self.sent - 1) as f64 / 10.0,
+                truth: None,
+            }))
+        }
+
+        fn stream_stats(&self) -> Option<StreamStats> {
+            Some(StreamStats {
+                delivered: self.sent,
+                duplicates: self.sent,
+                ..StreamStats::default()
+            })
+        }
+    }
+
+    #[test]
+    fn the_cameras_counters_reach_the_delivery_stats() {
+        let mut inbox = VirtualInbox::with_feed(Box::new(FakeCamera { sent: 0 }), None);
+        let mut frames = 0;
+        for step in 0..5 {
+            let poll = inbox.poll(step as f64 / 10.0);
+            frames += usize::from(poll.frame.is_some());
+        }
+        assert_eq!(frames, 3);
+        let stats = inbox.stats();
+        assert_eq!(stats.delivered, 3);
+        let camera = stats.camera.expect("camera counters");
+        assert_eq!((camera.delivered, camera.duplicates), (3, 3));
+        // Sources without counters (files, recordings, the simulator) report none.
+        assert_eq!(InboxStats::default().camera, None);
     }
 }

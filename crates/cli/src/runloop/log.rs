@@ -10,7 +10,7 @@
 //! | `source_error` | a frame the source could not deliver | `time_s`, `message` |
 //! | `shutdown` | the loop ends | `time_s`, `reason` (`end_of_stream`, `script_end`, `duration`, `stopped`, `source_failed`, `error`), `detail` |
 //! | `released` | the glove is open after the shutdown | `time_s`, `open`, `closure`, `took_s` |
-//! | `end` | last line | the run summary (frames, drops, latency percentiles, stage medians) |
+//! | `end` | last line | the run summary (frames, drops, a live camera's counters, latency percentiles, stage medians) |
 //!
 //! The file is created new (an existing file is refused unless overwriting is asked for),
 //! flushed after every frame and on every exit path.

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use exograsp_io::folder::{FolderOptions, FolderSource};
-use exograsp_io::source::{DepthSource, Frame, SourceError};
+use exograsp_io::source::{DepthSource, Frame, SourceError, StreamStats};
 use exograsp_sim::catalogue::{object_by_name, object_set};
 use exograsp_sim::{
     d415_intrinsics, ApproachConfig, ApproachSequence, ApproachSpec, SceneConfig, SensorModel,
@@ -42,6 +42,11 @@ pub struct FeedFrame {
 pub trait FrameFeed {
     /// The next frame, `Ok(None)` at the end; a recoverable error skips one frame.
     fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError>;
+
+    /// The live stream's counters so far, if the source is a live camera.
+    fn stream_stats(&self) -> Option<StreamStats> {
+        None
+    }
 }
 
 /// A live-rendered approach sequence (`sim:approach[:OBJECT]`).
@@ -217,6 +222,10 @@ impl FrameFeed for Scheduled {
             due_s,
             truth: None,
         }))
+    }
+
+    fn stream_stats(&self) -> Option<StreamStats> {
+        self.src.stream_stats()
     }
 }
 

@@ -174,6 +174,19 @@ impl Summary {
             ms(self.processing_p50_ms),
             ms(self.processing_p99_ms)
         ));
+        if let Some(c) = &d.camera {
+            out.push(format!(
+                "camera: {} frames handed on, {} duplicates dropped, {} skipped for the rate, {} \
+                 timeouts, {} disconnects, {} reconnects ({} failed reopens)",
+                c.delivered,
+                c.duplicates,
+                c.rate_skipped,
+                c.timeouts,
+                c.disconnects,
+                c.reconnects,
+                c.failed_reopens
+            ));
+        }
         if let Some(s) = &self.stage_median_ms {
             out.push(format!(
                 "detector stage medians: cloud {:.2}, density {:.2}, prosac {:.2}, residual {:.2}, \
@@ -217,5 +230,34 @@ mod tests {
         assert!((sum.processing_fps.unwrap() - 10.0).abs() < 1e-9);
         assert_eq!(sum.frames_processed, 11);
         assert!(sum.stage_median_ms.is_none());
+        assert!(!sum.lines().iter().any(|l| l.starts_with("camera:")));
+        // A live camera's counters get their own line.
+        let camera = exograsp_io::source::StreamStats {
+            delivered: 290,
+            duplicates: 4,
+            timeouts: 3,
+            disconnects: 1,
+            reconnects: 1,
+            ..Default::default()
+        };
+        let sum = s.summary(
+            InboxStats {
+                camera: Some(camera),
+                ..InboxStats::default()
+            },
+            3.0,
+        );
+        let line = sum
+            .lines()
+            .into_iter()
+            .find(|l| l.starts_with("camera:"))
+            .expect("camera line");
+        assert!(
+            line.contains("290 frames handed on")
+                && line.contains("4 duplicates")
+                && line.contains("3 timeouts")
+                && line.contains("1 reconnects"),
+            "{line}"
+        );
     }
 }

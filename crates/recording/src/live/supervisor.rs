@@ -20,6 +20,7 @@
 use std::time::{Duration, Instant};
 
 use exograsp_core::{DepthImage, Intrinsics};
+pub use exograsp_io::source::StreamStats;
 use exograsp_io::source::{DepthSource, Frame, SourceError};
 
 /// What an opened camera stream is.
@@ -235,25 +236,6 @@ impl RateLimiter {
     pub fn reset(&mut self) {
         self.next_due_ms = None;
     }
-}
-
-/// Counters of a live stream, for logs and the end-of-run summary.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct StreamStats {
-    /// Frames handed on.
-    pub delivered: u64,
-    /// Frames dropped as duplicates of the previous one.
-    pub duplicates: u64,
-    /// Frames dropped to keep to `rate`.
-    pub rate_skipped: u64,
-    /// Frame waits that timed out.
-    pub timeouts: u64,
-    /// Times the stream was lost (disconnect or repeated timeouts).
-    pub disconnects: u64,
-    /// Successful reopens after a loss.
-    pub reconnects: u64,
-    /// Failed reopen attempts.
-    pub failed_reopens: u64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -523,6 +505,10 @@ impl<B: CameraBackend, C: Clock> DepthSource for LiveSource<B, C> {
         }
     }
 
+    fn stream_stats(&self) -> Option<StreamStats> {
+        Some(self.stats)
+    }
+
     fn nominal_fps(&self) -> Option<f64> {
         self.rate_hz.or(self.info.as_ref().map(|i| i.fps))
     }
@@ -779,6 +765,18 @@ mod tests {
             (3, 1, 1)
         );
         assert_eq!(src.backend().opens.len(), 2);
+        // The same counters through the source interface (what `run` reports at the end).
+        let boxed: Box<dyn DepthSource> = Box::new(src);
+        let via_trait = boxed.stream_stats().unwrap();
+        assert_eq!(
+            (
+                via_trait.timeouts,
+                via_trait.disconnects,
+                via_trait.reconnects
+            ),
+            (3, 1, 1)
+        );
+        assert_eq!(via_trait.delivered, 3);
     }
 
     #[test]

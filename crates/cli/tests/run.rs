@@ -171,6 +171,56 @@ fn vision_closes_once_after_the_delay_within_tau_and_releases_at_the_end() {
 }
 
 #[test]
+fn the_detectors_control_tau_fixes_the_loops_tau() {
+    let dir = tempfile::tempdir().unwrap();
+    // Default: the adaptive τ (hand reach + half the target's extent) varies from frame to frame.
+    let (out, log) = sim_run(dir.path(), "adaptive.jsonl", &[]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let taus = |log: &[Value]| -> Vec<f64> {
+        of_type(log, "frame")
+            .iter()
+            .filter_map(|f| f["tau_mm"].as_f64())
+            .collect()
+    };
+    let adaptive = taus(&log);
+    assert!(adaptive.iter().any(|&t| t != adaptive[0]), "{adaptive:?}");
+    // `--set control.tau_mm` (eq. 15's τ in the detector configuration) fixes it for the loop.
+    let (out, log) = sim_run(dir.path(), "fixed.jsonl", &["--set", "control.tau_mm=330"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let fixed = taus(&log);
+    assert!(
+        !fixed.is_empty() && fixed.iter().all(|&t| t == 330.0),
+        "{fixed:?}"
+    );
+    // Given twice, or the servo command `control.v`, is an error naming both places.
+    let ctl = dir.path().join("ctl.toml");
+    std::fs::write(&ctl, "[vision.tau]\nmodel = \"fixed\"\ntau_mm = 300\n").unwrap();
+    let mut args = SIM.to_vec();
+    args.extend_from_slice(&[
+        "--set",
+        "control.tau_mm=330",
+        "--control",
+        ctl.to_str().unwrap(),
+    ]);
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = stderr(&out);
+    assert!(
+        err.contains("control.tau_mm") && err.contains("vision.tau"),
+        "{err}"
+    );
+    let mut args = SIM.to_vec();
+    args.extend_from_slice(&["--set", "control.v=120"]);
+    let out = run(&args);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(
+        stderr(&out).contains("cycle.close_velocity_per_s"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+#[test]
 fn frame_stall_faults_stale_depth_and_releases() {
     let dir = tempfile::tempdir().unwrap();
     // First the healthy run, to stall a few frames after its close.

@@ -165,6 +165,81 @@ fn positive(name: &str, v: Option<f64>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Keys of the detector's `[control]` section (eq. 15's law, `control.tau_mm` / `gate` / `v`)
+/// that the user gave, in the `--config` file or with `--set`.
+fn control_law_keys(a: &Args) -> anyhow::Result<Vec<String>> {
+    let mut keys = Vec::new();
+    if let Some(p) = &a.config {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("reading config {}", p.display()))?;
+        let doc: toml::Table =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        if let Some(t) = doc.get("control").and_then(|v| v.as_table()) {
+            keys.extend(t.keys().cloned());
+        }
+    }
+    for o in &a.set {
+        if let Some(k) = o
+            .split_once('=')
+            .and_then(|(k, _)| k.trim().strip_prefix("control."))
+        {
+            keys.push(k.to_string());
+        }
+    }
+    Ok(keys)
+}
+
+/// The run loop's vision mode has its own τ model (`vision.tau` in `--control`, adaptive by
+/// default); a τ or gate the user gives for eq. 15 in the detector's configuration
+/// (`--set control.tau_mm=…`, `[control]` in `--config`) applies to it too: a fixed τ. Given in
+/// both places, or `control.v` (detect's servo command; the loop closes at
+/// `cycle.close_velocity_per_s`), it is an error rather than one of them silently ignored.
+fn apply_control_law(
+    controller: &mut ControllerConfig,
+    detect: &exograsp_core::DetectConfig,
+    a: &Args,
+) -> anyhow::Result<()> {
+    let keys = control_law_keys(a)?;
+    if keys.is_empty() {
+        return Ok(());
+    }
+    anyhow::ensure!(
+        !keys.iter().any(|k| k == "v"),
+        "control.v is the servo command `exograsp detect` reports for eq. 15; the run loop closes \
+         the glove at cycle.close_velocity_per_s (set it in a --control file)"
+    );
+    if let Some(p) = &a.control {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("reading --control {}", p.display()))?;
+        let doc: toml::Table =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
+        let vision = doc.get("vision").and_then(|v| v.as_table());
+        for (core_key, vision_key) in [("tau_mm", "tau"), ("gate", "gate")] {
+            anyhow::ensure!(
+                !(keys.iter().any(|k| k == core_key)
+                    && vision.is_some_and(|t| t.contains_key(vision_key))),
+                "control.{core_key} (detector configuration) and vision.{vision_key} (--control \
+                 {}) both set the vision mode's {}; give it in one place",
+                p.display(),
+                if core_key == "gate" {
+                    "distance gate"
+                } else {
+                    "trigger distance τ"
+                }
+            );
+        }
+    }
+    if keys.iter().any(|k| k == "tau_mm") {
+        controller.vision.tau = exograsp_control::tau::TauModel::Fixed {
+            tau_mm: detect.control.tau_mm,
+        };
+    }
+    if keys.iter().any(|k| k == "gate") {
+        controller.vision.gate = detect.control.gate;
+    }
+    Ok(())
+}
+
 /// Everything `run` and `demo` need, validated, before anything moves.
 pub(crate) struct Prepared {
     pub cfg: LoopConfig,
@@ -198,6 +273,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         }
         None => ControllerConfig::default(),
     };
+    apply_control_law(&mut controller, &detect, a)?;
     controller.mode = match a.mode {
         Mode::Vision => ModeKind::Vision,
         Mode::Force => ModeKind::Force,

@@ -67,8 +67,44 @@ fn main() -> ExitCode {
             if broken_pipe {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("exograsp: error: {e:#}");
+            eprintln!("exograsp: error: {}", render_error(&e));
             ExitCode::from(2)
         }
+    }
+}
+
+/// The error and its causes joined by ": ", leaving out a cause whose text the message already
+/// holds (errors that print their source, such as "FILE: cannot read: OS ERROR", would otherwise
+/// say the OS error twice).
+fn render_error(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::render_error;
+
+    #[test]
+    fn causes_already_in_the_message_are_not_repeated() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file");
+        let e = anyhow::Error::new(exograsp_io::IoError::Read {
+            path: "x.png".into(),
+            source: io,
+        });
+        assert_eq!(render_error(&e), "x.png: cannot read: No such file");
+        // A context and a cause the message does not hold are kept.
+        let e = anyhow::anyhow!("inner").context("reading --control c.toml");
+        assert_eq!(render_error(&e), "reading --control c.toml: inner");
     }
 }

@@ -330,6 +330,8 @@ fn labels_out_writes_a_label_image_per_frame_and_keeps_existing_files() {
         .iter()
         .all(|&l| l <= 3 + row["clusters"].as_array().unwrap().len() as u16));
     // Running again must not overwrite without --overwrite.
+    std::fs::write(&path, b"the user's file").unwrap();
+    let written = std::fs::read(&path).unwrap();
     let again = exe()
         .arg("detect")
         .arg("--labels-out")
@@ -337,12 +339,18 @@ fn labels_out_writes_a_label_image_per_frame_and_keeps_existing_files() {
         .arg(&frame)
         .output()
         .unwrap();
-    assert_eq!(again.status.code(), Some(1));
-    assert_eq!(lines(&again)[0]["status"], "error");
-    assert!(lines(&again)[0]["reason"]
-        .as_str()
-        .unwrap()
-        .contains("exists"));
+    // Refused before any frame (no JSON line), naming the file and the way out; the file is
+    // untouched.
+    assert_eq!(again.status.code(), Some(2));
+    assert!(lines(&again).is_empty());
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("image_0007_depth_labels.png")
+            && err.contains("already exist")
+            && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&path).unwrap(), written);
     let forced = exe()
         .args(["detect", "--overwrite", "--labels-out"])
         .arg(tmp.path())

@@ -214,11 +214,7 @@ fn run_one(
     let label_buf = &mut outputs.label_buf;
     if let Some((dir, overwrite)) = outputs.labels {
         det.label_image(depth, label_buf);
-        let stem = Path::new(name)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "frame".into());
-        let out = dir.join(format!("{stem}_labels.png"));
+        let out = label_path(dir, name);
         exograsp_io::labels::write_label_png_with(
             &out,
             depth.width,
@@ -226,9 +222,23 @@ fn run_one(
             label_buf,
             overwrite,
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| match overwrite {
+            Overwrite::Refuse if out.exists() => {
+                format!("{e} (pass --overwrite to replace label files)")
+            }
+            _ => e.to_string(),
+        })?;
     }
     Ok(detection_json(name, &d))
+}
+
+/// The label image `detect --labels-out DIR` writes for the frame `name`.
+fn label_path(dir: &Path, name: &str) -> std::path::PathBuf {
+    let stem = Path::new(name)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "frame".into());
+    dir.join(format!("{stem}_labels.png"))
 }
 
 /// Where `detect` reads its frames.
@@ -260,6 +270,24 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }
     };
     let mut det = Detector::new(cfg)?;
+    // Label files of an earlier run are kept: refused before any frame, not frame by frame.
+    if let (Some(dir), Input::Paths(paths), false) = (&args.labels_out, &input, args.overwrite) {
+        let existing: Vec<_> = paths
+            .iter()
+            .map(|p| label_path(dir, &p.display().to_string()))
+            .filter(|l| l.exists())
+            .collect();
+        if let Some(first) = existing.first() {
+            anyhow::bail!(
+                "--labels-out {}: {} of the {} label files already exist (first: {}); pass \
+                 --overwrite to replace them, or choose another folder",
+                dir.display(),
+                existing.len(),
+                paths.len(),
+                first.display()
+            );
+        }
+    }
     let labels_dir = match &args.labels_out {
         Some(d) => {
             std::fs::create_dir_all(d).with_context(|| format!("creating {}", d.display()))?;

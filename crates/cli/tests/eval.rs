@@ -191,6 +191,18 @@ fn wrong_input_is_a_clear_error() {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("set");
     scenes(&set, "2");
+    // The wrong kind of set for the command says which command fits.
+    let e = fails(&exograsp(&["eval", "rsr", set.to_str().unwrap()]));
+    assert!(
+        e.contains("no approach-sequence ground truth") && e.contains("eval accuracy"),
+        "{e}"
+    );
+    let e = fails(&exograsp(&[
+        "eval",
+        "accuracy",
+        tmp.path().to_str().unwrap(),
+    ]));
+    assert!(e.contains("sub-folders") && e.contains("eval rsr"), "{e}");
     let run = |extra: &[&str]| {
         let mut a = vec!["eval", "accuracy", set.to_str().unwrap()];
         a.extend(SMALL);

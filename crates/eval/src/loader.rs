@@ -536,7 +536,24 @@ pub fn load_set(
     dir: &Path,
     opts: &LoadOptions,
 ) -> Result<(LabelConvention, Vec<LabelledFrame>), EvalError> {
-    let paths = list_frames(dir)?;
+    let paths = match list_frames(dir) {
+        Ok(p) => p,
+        // An approach set holds its frames one folder down: say so.
+        Err(e) => match list_sequences(dir) {
+            Ok(seqs) if seqs.first().is_some_and(|s| s != dir) => {
+                return Err(EvalError::Set {
+                    path: dir.to_path_buf(),
+                    message: format!(
+                        "no depth images here, but {} sub-folders of frames: an approach set \
+                         (`exograsp sim approach`)? Score it with `eval rsr`, or give one \
+                         sequence folder to `eval accuracy`",
+                        seqs.len()
+                    ),
+                })
+            }
+            _ => return Err(e),
+        },
+    };
     let convention = resolve_convention(dir, &paths, opts.labels)?;
     let frames = paths
         .iter()
@@ -603,6 +620,19 @@ pub fn load_sequence(
 ) -> Result<SequenceFrames, EvalError> {
     let paths = list_frames(dir)?;
     let convention = resolve_convention(dir, &paths, opts.labels)?;
+    let no_sequence = |p: &Path| EvalError::Set {
+        path: p.to_path_buf(),
+        message: "no approach-sequence ground truth (`sequence` in NAME_gt.json); eval rsr needs \
+                  sets written by `exograsp sim approach` (single scenes: `eval accuracy`)"
+            .into(),
+    };
+    // Single scenes (a `sim scenes` set) are told apart before the keyframes are looked for.
+    if let Some(first) = paths.first() {
+        let g = gt_path_for(first);
+        if g.is_file() && read_gt(&g)?.sequence.is_none() {
+            return Err(no_sequence(first));
+        }
+    }
     let mut chosen: Vec<Option<&PathBuf>> = vec![None; indices.len()];
     for (pos, p) in paths.iter().enumerate() {
         let g = gt_path_for(p);
@@ -634,12 +664,10 @@ pub fn load_sequence(
         .unwrap_or_else(|| dir.display().to_string());
     let mut approached: Option<(String, Option<Group>)> = None;
     for f in &frames {
-        let s = f.sequence.as_ref().ok_or_else(|| EvalError::Set {
-            path: dir.join(&f.name),
-            message: "no approach-sequence ground truth (`sequence` in NAME_gt.json); \
-                      eval rsr needs sets written by `exograsp sim approach`"
-                .into(),
-        })?;
+        let s = f
+            .sequence
+            .as_ref()
+            .ok_or_else(|| no_sequence(&dir.join(&f.name)))?;
         let m = &f.objects[s.approached];
         match &approached {
             None => approached = Some((m.name.clone(), m.group)),

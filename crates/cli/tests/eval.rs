@@ -111,7 +111,11 @@ fn accuracy_table_json_and_sweep() {
     assert_eq!(runs.len(), 2);
     assert_eq!(runs[0]["config"]["dbscan"]["mu"], 5);
     assert_eq!(runs[1]["config"]["dbscan"]["mu"], 10);
-    assert_eq!(runs[1]["settings"].as_str().unwrap(), "dbscan.mu=10");
+    // The label holds the --set base too, then the swept value.
+    assert_eq!(
+        runs[1]["settings"].as_str().unwrap(),
+        "cloud.decimation=1 prosac.min_support=200 min_valid_points=200 dbscan.mu=10"
+    );
     let mut table_sweep = sweep.clone();
     table_sweep.retain(|a| *a != "--format" && *a != "json");
     let t = ok(&exograsp(&table_sweep));

@@ -31,17 +31,32 @@ fn rows_table(out: &mut String, title: &str, rows: &[Row]) {
         .max()
         .unwrap_or(0)
         .max(title.len());
+    // The group table's rows are the groups: no group column.
+    let group_col = |g: &str| {
+        if title == "group" {
+            String::new()
+        } else {
+            format!("  {g:>6}")
+        }
+    };
     let _ = writeln!(
         out,
-        "{title:<w$}  {:>6}  {:>6}  {:>7}  {:>8}  {:>6}  {:>7}  {:>4}  {:>6}",
-        "group", "appear", "recall", "mean IoU", "target", "tgt acc", "over", "merged"
+        "{title:<w$}{}  {:>6}  {:>6}  {:>7}  {:>8}  {:>6}  {:>7}  {:>4}",
+        group_col("group"),
+        "appear",
+        "recall",
+        "mean IoU",
+        "target",
+        "tgt acc",
+        "over",
+        "merged"
     );
     for r in rows {
         let _ = writeln!(
             out,
-            "{:<w$}  {:>6}  {:>6}  {:>7}  {:>8}  {:>6}  {:>7}  {:>4}  {:>6}",
+            "{:<w$}{}  {:>6}  {:>6}  {:>7}  {:>8}  {:>6}  {:>7}  {:>4}",
             r.name,
-            r.group.map_or("-", |g| g.name()),
+            group_col(r.group.map_or("-", |g| g.name())),
             r.appearances,
             f3(r.recall),
             f3(r.mean_best_iou),
@@ -135,15 +150,22 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
         for f in failures.iter().take(max_failures) {
             let _ = writeln!(
                 out,
-                "  {:<24} true {:<16} {:<15} on {:<16} IoU {}  margin {}  status {:?}",
+                "  {:<24} true {:<16} {:<15} on {:<16} IoU {}  margin {}  status {}",
                 f.frame,
                 f.true_target.as_deref().unwrap_or("-"),
                 f.outcome.name(),
                 f.target_on.as_deref().unwrap_or("-"),
                 f3(f.target_iou),
-                f.margin_mm
-                    .map_or_else(|| "-".to_string(), |m| format!("{m:.1} mm")),
-                f.status
+                f.margin_mm.map_or_else(
+                    || "-".to_string(),
+                    // Nearer than the true target: an object the truth leaves out as too small.
+                    |m| if m < 0.0 {
+                        format!("{m:.1} mm (nearer, below the truth's size limit)")
+                    } else {
+                        format!("{m:.1} mm")
+                    }
+                ),
+                status_name(f.status)
             );
         }
     }
@@ -177,12 +199,24 @@ pub fn sweep_table(runs: &[(String, &AccuracyReport)]) -> String {
     out
 }
 
-fn rsr_line(out: &mut String, w: usize, r: &RsrRow) {
+/// A detector status as the JSON writes it (`ok`, `no_plane`, …).
+fn status_name(s: exograsp_core::Status) -> String {
+    serde_json::to_value(s)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_else(|| format!("{s:?}"))
+}
+
+fn rsr_line(out: &mut String, w: usize, r: &RsrRow, group_col: bool) {
+    let group = if group_col {
+        format!("  {:>6}", r.group.map_or("-", |g| g.name()))
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         out,
-        "{:<w$}  {:>6}  {:>9}  {:>9}  {:>17}  {:>11}  {:>9}",
+        "{:<w$}{group}  {:>9}  {:>9}  {:>17}  {:>11}  {:>9}",
         r.name,
-        r.group.map_or("-", |g| g.name()),
         r.sequences,
         format!("{}/{}", r.successes, r.keyframes),
         match (r.rsr_mean_pct, r.rsr_sd_pct) {
@@ -212,23 +246,28 @@ pub fn rsr_table(r: &RsrReport, max_failures: usize) -> String {
         .max()
         .unwrap_or(0)
         .max(7);
-    let header = |out: &mut String, first: &str| {
+    let header = |out: &mut String, first: &str, group_col: bool| {
+        let group = if group_col {
+            format!("  {:>6}", "group")
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             out,
-            "{first:<w$}  {:>6}  {:>9}  {:>9}  {:>17}  {:>11}  {:>9}",
-            "group", "sequences", "successes", "RSR mean ± sd (%)", "not target", "segmented"
+            "{first:<w$}{group}  {:>9}  {:>9}  {:>17}  {:>11}  {:>9}",
+            "sequences", "successes", "RSR mean ± sd (%)", "not target", "segmented"
         );
     };
     out.push('\n');
-    header(&mut out, "group");
+    header(&mut out, "group", false);
     for g in &r.groups {
-        rsr_line(&mut out, w, g);
+        rsr_line(&mut out, w, g, false);
     }
-    rsr_line(&mut out, w, &r.all);
+    rsr_line(&mut out, w, &r.all, false);
     out.push('\n');
-    header(&mut out, "object");
+    header(&mut out, "object", true);
     for o in &r.objects {
-        rsr_line(&mut out, w, o);
+        rsr_line(&mut out, w, o, true);
     }
     let failures: Vec<_> = r
         .sequences

@@ -159,7 +159,7 @@ fn settings(c: &Common) -> anyhow::Result<Vec<Setting>> {
                 let assign = format!("{}={v}", key.trim());
                 let mut overrides = base.overrides.clone();
                 overrides.push(assign.clone());
-                let label = if swept {
+                let label = if swept || !c.set.is_empty() {
                     format!("{} {assign}", base.label)
                 } else {
                     assign
@@ -354,9 +354,10 @@ fn rsr(a: RsrArgs) -> anyhow::Result<ExitCode> {
         let mut clock = Wall(Instant::now());
         let r = evaluate_rsr(&sequences, &indices, &mut det, &mut clock, &score)?;
         table.push_str(&format!(
-            "== {} ({} sequences, {})\n",
+            "== {} ({} sequence{}, {})\n",
             a.dir.display(),
             sequences.len(),
+            if sequences.len() == 1 { "" } else { "s" },
             s.label
         ));
         table.push_str(&rsr_table(&r, c.max_failures));

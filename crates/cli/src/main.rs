@@ -33,7 +33,7 @@ enum Command {
     Link(cmd::link::Command),
     /// Run the firmware core on a pseudo-terminal, as a stand-in board.
     VirtualMcu(cmd::virtual_mcu::Args),
-    /// Save a live or simulated depth stream as a frame folder.
+    /// Save a depth stream (a camera, a recording, a frame folder) as a frame folder.
     Record(cmd::record::Args),
     /// User-study toolkit: plans, trial recorder, GAS report.
     #[command(subcommand)]

@@ -149,6 +149,29 @@ fn a_live_camera_needs_the_feature() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("`realsense` feature"), "{err}");
+    // A source that cannot be opened leaves no output folder behind.
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_missing_recording_or_a_simulated_source_creates_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let missing = tmp.path().join("missing.bag");
+    let o = record(&[
+        "--source",
+        &format!("bag:{}", missing.display()),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.bag"));
+    assert!(!out.exists());
+    let o = record(&["--source", "sim:approach", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("exograsp sim approach"), "{err}");
+    assert!(!out.exists());
 }
 
 /// `detect` and `run` take the same live-camera specs as `record` (and say the same without the

@@ -538,6 +538,10 @@ fn bad_arguments_give_clear_errors() {
     let cases: Vec<(Vec<String>, &str)> = vec![
         (vec!["run".into()], "--mode vision needs --source"),
         (
+            vec!["demo".into(), "--object".into(), "mug".into()],
+            "--object mug: unknown object",
+        ),
+        (
             vec!["run".into(), "--source".into(), "sim:scenes".into()],
             "unknown simulator source",
         ),

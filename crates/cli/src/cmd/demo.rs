@@ -75,6 +75,8 @@ fn run_args(a: &Args) -> super::run::Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    exograsp_sim::catalogue::object_by_name(&args.object)
+        .map_err(|e| anyhow::anyhow!("--object {}: {e}", args.object))?;
     let ra = run_args(&args);
     let p = super::run::prepare(&ra)?;
     let stdout = std::io::stdout();

@@ -32,10 +32,23 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    prepare_out_dir(&args.out)?;
+    if args.source.starts_with("sim:") {
+        bail!(
+            "--source {}: record saves cameras, recordings and frame folders; simulated frames \
+             are written by `exograsp sim approach --out DIR` (with their ground truth)",
+            args.source
+        );
+    }
+    // The folder is checked first and made only once the source is open: a bad source leaves
+    // nothing behind.
+    let create = check_out_dir(&args.out)?;
     let mut source = exograsp_recording::open_source(&args.source)
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("opening source `{}`", args.source))?;
+    if create {
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("{}: cannot create the output folder", args.out.display()))?;
+    }
 
     let mut intrinsics: Option<(Intrinsics, f64)> = None;
     let mut timestamps = String::from("# file frame_number timestamp_s\n");
@@ -113,7 +126,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 }
 
 /// Creates `out`, or accepts it if it is an empty directory; never writes into a non-empty one.
-fn prepare_out_dir(out: &Path) -> anyhow::Result<()> {
+/// Whether `out` must be created (absent) or can be used as is (empty); a folder that is not
+/// empty is refused.
+fn check_out_dir(out: &Path) -> anyhow::Result<bool> {
     match std::fs::read_dir(out) {
         Ok(mut entries) => {
             if entries.next().is_some() {
@@ -123,10 +138,9 @@ fn prepare_out_dir(out: &Path) -> anyhow::Result<()> {
                     out.display()
                 );
             }
-            Ok(())
+            Ok(false)
         }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => std::fs::create_dir_all(out)
-            .with_context(|| format!("{}: cannot create the output folder", out.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(true),
         Err(e) => Err(e).with_context(|| format!("{}: not a usable output folder", out.display())),
     }
 }

@@ -120,10 +120,20 @@ fn refuses_a_non_empty_directory_unless_forced() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("not empty"), "{}", stderr(&o));
     assert!(!tmp.path().join("scene_0000_depth.png").exists());
-    let mut forced = base.to_vec();
-    forced.push("--force");
-    assert!(exograsp(&forced).status.success());
-    assert!(tmp.path().join("scene_0000_depth.png").is_file());
+    assert!(stderr(&o).contains("--overwrite"), "{}", stderr(&o));
+    // `--overwrite`, as in every other command (`--force` is an alias).
+    for flag in ["--overwrite", "--force"] {
+        let mut forced = base.to_vec();
+        forced.push(flag);
+        assert!(exograsp(&forced).status.success(), "{flag}");
+        assert!(tmp.path().join("scene_0000_depth.png").is_file());
+    }
+    // The object set is `--object-set` (`--set` is KEY=VALUE everywhere else; still accepted).
+    for flag in ["--object-set", "--set"] {
+        let mut seen = base.to_vec();
+        seen.extend_from_slice(&["--overwrite", flag, "seen"]);
+        assert!(exograsp(&seen).status.success(), "{flag}");
+    }
     assert_eq!(std::fs::read(tmp.path().join("mine.txt")).unwrap(), b"keep");
 }
 

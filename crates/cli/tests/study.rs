@@ -114,7 +114,7 @@ fn plan_is_seeded_complete_and_not_overwritten() {
         .output()
         .expect("spawn");
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("pass --force"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pass --overwrite"));
 }
 
 #[test]
@@ -308,7 +308,7 @@ fn report_rom_simulate_and_table1() {
     assert!(std::fs::read(d.join("rep/gas_by_object.png"))
         .expect("png")
         .starts_with(b"\x89PNG"));
-    // Existing report not replaced without --force.
+    // Existing report not replaced without --overwrite (`--force` is an alias).
     let out = exograsp()
         .args(["study", "report", "t.csv", "--out", "rep"])
         .current_dir(d)

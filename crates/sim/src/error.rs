@@ -42,7 +42,7 @@ pub enum SimError {
         attempts: usize,
     },
     /// The output directory exists and is not empty.
-    #[error("output directory {path} is not empty (pass --force to write into it anyway)")]
+    #[error("output directory {path} is not empty (pass --overwrite to write into it anyway)")]
     OutputNotEmpty {
         /// The directory.
         path: PathBuf,

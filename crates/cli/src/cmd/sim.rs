@@ -27,7 +27,7 @@ pub enum Command {
 /// Options shared by both generators.
 #[derive(clap::Args)]
 pub struct Common {
-    /// Output directory (created; must be empty unless --force).
+    /// Output directory (created; must be empty unless --overwrite).
     #[arg(long)]
     out: PathBuf,
     /// Seed: the same seed and options give bit-identical files.
@@ -36,8 +36,13 @@ pub struct Common {
     /// Objects to draw from, comma-separated (see `exograsp sim objects`).
     #[arg(long, conflicts_with = "set")]
     objects: Option<String>,
-    /// Object set to draw from: seen, unseen or all.
-    #[arg(long, default_value = "all")]
+    /// Object set to draw from: seen, unseen or all (`--set` is accepted too).
+    #[arg(
+        long = "object-set",
+        alias = "set",
+        default_value = "all",
+        value_name = "SET"
+    )]
     set: String,
     /// Image width, px (intrinsics of a D415 depth stream with 40° vertical FOV).
     #[arg(long, default_value_t = 640)]
@@ -64,7 +69,7 @@ pub struct Common {
     #[arg(long)]
     threads: Option<usize>,
     /// Write into a non-empty directory, overwriting files of the same names.
-    #[arg(long)]
+    #[arg(long = "overwrite", visible_alias = "force")]
     force: bool,
 }
 
@@ -98,13 +103,13 @@ pub struct ApproachArgs {
     /// Frame rate, Hz.
     #[arg(long, default_value_t = 10.0)]
     fps: f64,
-    /// The object to approach (default: every object of --objects / --set in turn).
+    /// The object to approach (default: every object of --objects / --object-set in turn).
     #[arg(long)]
     object: Option<String>,
     /// Grasp range τ of eq. 15, mm: every approach ends closer than this.
     #[arg(long, default_value_t = 400.0)]
     grasp_range_mm: f64,
-    /// Other objects on the table, N or MIN-MAX (drawn per sequence from --objects / --set).
+    /// Other objects on the table, N or MIN-MAX (drawn per sequence from --objects / --object-set).
     /// Default 0: the paper's RSR protocol (one object handed to the participant at a time);
     /// e.g. 1-4 for a harder, cluttered variant.
     #[arg(long, default_value = "0", value_name = "N|MIN-MAX", value_parser = parse_distractors)]
@@ -168,7 +173,7 @@ fn objects() {
 fn pool(c: &Common) -> anyhow::Result<Vec<&'static ObjectSpec>> {
     Ok(match &c.objects {
         Some(list) => parse_object_list(list).context("--objects")?,
-        None => object_set(&c.set).context("--set")?,
+        None => object_set(&c.set).context("--object-set")?,
     })
 }
 

@@ -64,11 +64,11 @@ pub struct PlanArgs {
     /// Order of repetitions: an object's trials back to back, or in rounds.
     #[arg(long, value_enum, default_value = "consecutive")]
     trial_order: Order,
-    /// Output CSV (default: stdout). Never overwritten unless --force.
+    /// Output CSV (default: stdout). Never overwritten unless --overwrite.
     #[arg(long, short)]
     out: Option<PathBuf>,
     /// Overwrite --out if it exists.
-    #[arg(long)]
+    #[arg(long = "overwrite", visible_alias = "force")]
     force: bool,
 }
 
@@ -104,7 +104,7 @@ pub struct ReportArgs {
     #[arg(long, value_delimiter = ',', default_value = "svg,png")]
     formats: Vec<String>,
     /// Replace an existing report in --out.
-    #[arg(long)]
+    #[arg(long = "overwrite", visible_alias = "force")]
     force: bool,
 }
 
@@ -117,7 +117,7 @@ pub struct RomArgs {
     #[arg(long)]
     out: PathBuf,
     /// Replace existing outputs.
-    #[arg(long)]
+    #[arg(long = "overwrite", visible_alias = "force")]
     force: bool,
 }
 
@@ -150,7 +150,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     rom_out: Option<PathBuf>,
     /// Overwrite existing outputs.
-    #[arg(long)]
+    #[arg(long = "overwrite", visible_alias = "force")]
     force: bool,
 }
 
@@ -167,7 +167,7 @@ fn load_objects(path: Option<&Path>) -> anyhow::Result<Vec<ObjectInfo>> {
 
 fn write_new(path: &Path, bytes: &[u8], force: bool) -> anyhow::Result<()> {
     if path.exists() && !force {
-        bail!("{} exists; pass --force to overwrite it", path.display());
+        bail!("{} exists; pass --overwrite to replace it", path.display());
     }
     std::fs::write(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
@@ -254,7 +254,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
             }
             if a.out.join("report.md").exists() && !a.force {
                 bail!(
-                    "{} already holds a report; pass --force to replace it",
+                    "{} already holds a report; pass --overwrite to replace it",
                     a.out.display()
                 );
             }

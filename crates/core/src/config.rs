@@ -294,29 +294,29 @@ impl DetectConfig {
     /// with a TOML value (`prosac.m0=500`, `target.rule="optical_axis"`, `dbscan.epsilon_mm=15`;
     /// a bare word such as `optical_axis` is taken as a string). The result is validated.
     pub fn from_toml_with_overrides(text: &str, overrides: &[String]) -> Result<Self, String> {
-        let mut doc: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        let base: toml::Table = toml::from_str(text).map_err(|e| one_line(&e))?;
+        let mut doc = base.clone();
         for o in overrides {
-            let (key, value) = o
-                .split_once('=')
-                .ok_or_else(|| format!("override `{o}`: expected section.key=value"))?;
-            let value = value.trim();
-            let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-                .ok()
-                .and_then(|mut t| t.remove("v"))
-                .unwrap_or_else(|| toml::Value::String(value.to_string()));
-            let path: Vec<&str> = key.trim().split('.').collect();
-            let mut table = &mut doc;
-            for part in &path[..path.len() - 1] {
-                let entry = table
-                    .entry(part.to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-                table = entry
-                    .as_table_mut()
-                    .ok_or_else(|| format!("override `{o}`: `{part}` is not a section"))?;
-            }
-            table.insert(path[path.len() - 1].to_string(), parsed);
+            apply_override(&mut doc, o)?;
         }
-        let cfg: DetectConfig = doc.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+        let parse = |t: toml::Table| -> Result<Self, String> {
+            t.try_into().map_err(|e: toml::de::Error| one_line(&e))
+        };
+        let cfg = match parse(doc) {
+            Ok(cfg) => cfg,
+            // Say which input is wrong: the text itself, or the first override that breaks it.
+            Err(e) => {
+                parse(base.clone())?;
+                let mut t = base;
+                for o in overrides {
+                    apply_override(&mut t, o)?;
+                    if let Err(e) = parse(t.clone()) {
+                        return Err(format!("override `{o}`: {e}"));
+                    }
+                }
+                return Err(e);
+            }
+        };
         cfg.validate().map_err(|e| e.to_string())?;
         Ok(cfg)
     }
@@ -449,6 +449,38 @@ fn toml_de(text: &str) -> Result<DetectConfig, String> {
     toml::from_str(text).map_err(|e| e.to_string())
 }
 
+/// A TOML error on one line ("unknown field `x`, expected … in `prosac`").
+fn one_line(e: &dyn std::fmt::Display) -> String {
+    e.to_string()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Sets `key=value` (a dotted key; the value in TOML syntax, else taken as a string) in `doc`.
+fn apply_override(doc: &mut toml::Table, o: &str) -> Result<(), String> {
+    let (key, value) = o.split_once('=').ok_or_else(|| {
+        format!("override `{o}`: expected KEY=VALUE, e.g. prosac.tau_mm=8 or min_valid_points=500")
+    })?;
+    let value = value.trim();
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
+    let path: Vec<&str> = key.trim().split('.').collect();
+    let mut table = doc;
+    for part in &path[..path.len() - 1] {
+        let entry = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("override `{o}`: `{part}` is not a section"))?;
+    }
+    table.insert(path[path.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -491,5 +523,23 @@ mod tests {
         assert_eq!(c.cloud.decimation, 2);
         assert!(DetectConfig::from_toml_with_overrides("", &["nokey".into()]).is_err());
         assert!(DetectConfig::from_toml_with_overrides("", &["prosac.m0=0".into()]).is_err());
+        // A wrong override is named, on one line; a wrong file is not blamed on an override.
+        let e = DetectConfig::from_toml_with_overrides(
+            "[prosac]\nm0 = 300\n",
+            &["cloud.decimation=2".into(), "prosac.tau_m=3".into()],
+        )
+        .unwrap_err();
+        assert!(
+            e.starts_with("override `prosac.tau_m=3`: unknown field `tau_m`") && !e.contains('\n'),
+            "{e}"
+        );
+        let e = DetectConfig::from_toml_with_overrides(
+            "[prosac]\nmo = 3\n",
+            &["cloud.decimation=2".into()],
+        )
+        .unwrap_err();
+        assert!(e.starts_with("unknown field `mo`"), "{e}");
+        let e = DetectConfig::from_toml_with_overrides("", &["prosac.tau_mm".into()]).unwrap_err();
+        assert!(e.contains("expected KEY=VALUE"), "{e}");
     }
 }

@@ -101,9 +101,16 @@ pub fn load_config(config: Option<&Path>, set: &[String]) -> anyhow::Result<Dete
         }
         None => String::new(),
     };
-    DetectConfig::from_toml_with_overrides(&text, set).map_err(|e| match config {
-        Some(p) => anyhow::anyhow!("{}: {e}", p.display()),
-        None => anyhow::anyhow!("{e}"),
+    DetectConfig::from_toml_with_overrides(&text, set).map_err(|e| {
+        // An override's error is about that `--set`, not the file.
+        let set_error = e
+            .strip_prefix("override `")
+            .and_then(|rest| rest.split_once("`: "));
+        match (set_error, config) {
+            (Some((o, msg)), _) => anyhow::anyhow!("--set {o}: {msg}"),
+            (None, Some(p)) => anyhow::anyhow!("{}: {e}", p.display()),
+            (None, None) => anyhow::anyhow!("{e}"),
+        }
     })
 }
 

@@ -32,8 +32,8 @@ pub struct RerunArgs {
 /// The message for a binary built without the feature.
 #[cfg(not(feature = "rerun"))]
 const NOT_BUILT: &str = "this exograsp was built without Rerun support (cargo feature `rerun`); \
-     rebuild with `cargo build --release -p exograsp --features rerun` (a heavy build, about 11 \
-     minutes), or use `exograsp render` for PNG overlays and PLY point clouds";
+     rebuild with `cargo build --release -p exograsp --features rerun` (a heavy build: about \
+     470 crates, 2,200 s of CPU, so 20 minutes on 2 cores), or use `exograsp render` for PNG overlays and PLY point clouds";
 
 impl RerunArgs {
     /// Whether any Rerun output was asked for.

@@ -361,6 +361,61 @@ fn labels_out_writes_a_label_image_per_frame_and_keeps_existing_files() {
 }
 
 #[test]
+fn label_files_are_one_per_frame_for_streams_and_never_shared() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A recording: its frames share one origin (`bag:FILE#N`); the files are numbered by stream
+    // index.
+    let labels = tmp.path().join("bag_labels");
+    let bag = fixtures().join("recordings/uois_lab_tabletop_9frames.bag");
+    let out = exe()
+        .arg("detect")
+        .arg("--labels-out")
+        .arg(&labels)
+        .arg("--source")
+        .arg(format!("bag:{}", bag.display()))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&labels)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 9, "{names:?}");
+    assert_eq!(names[0], "uois_lab_tabletop_9frames_000000_labels.png");
+    assert_eq!(names[8], "uois_lab_tabletop_9frames_000008_labels.png");
+    // Two files of the same name in different folders would write one label file: refused before
+    // any frame, naming both.
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for d in [&a, &b] {
+        std::fs::create_dir(d).unwrap();
+        for f in ["image_0000_depth.png", "intrinsics.json"] {
+            std::fs::copy(fixtures().join("uois_lab_tabletop").join(f), d.join(f)).unwrap();
+        }
+    }
+    let clash = tmp.path().join("clash");
+    let out = exe()
+        .arg("detect")
+        .arg("--labels-out")
+        .arg(&clash)
+        .arg(&a)
+        .arg(&b)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("would both write") && err.contains("image_0000_depth_labels.png"),
+        "{err}"
+    );
+    assert!(!clash.exists());
+}
+
+#[test]
 fn broken_frames_get_their_own_error_line_and_the_batch_goes_on() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();

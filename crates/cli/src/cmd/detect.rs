@@ -199,6 +199,8 @@ struct Outputs<'a> {
     labels: Option<(&'a Path, Overwrite)>,
     label_buf: Vec<u16>,
     viz: Option<&'a DetectViz>,
+    /// Frames come from one `--source` stream: label files are named by their index in it.
+    stream_index: bool,
 }
 
 /// Runs the detector on frame `index` and writes its label image and Rerun log if asked.
@@ -221,7 +223,7 @@ fn run_one(
     let label_buf = &mut outputs.label_buf;
     if let Some((dir, overwrite)) = outputs.labels {
         det.label_image(depth, label_buf);
-        let out = label_path(dir, name);
+        let out = label_path(dir, name, outputs.stream_index.then_some(index));
         exograsp_io::labels::write_label_png_with(
             &out,
             depth.width,
@@ -239,13 +241,33 @@ fn run_one(
     Ok(detection_json(name, &d))
 }
 
-/// The label image `detect --labels-out DIR` writes for the frame `name`.
-fn label_path(dir: &Path, name: &str) -> std::path::PathBuf {
-    let stem = Path::new(name)
+/// The label image `detect --labels-out DIR` writes for the frame `name`: `STEM_labels.png` for
+/// a depth file; for frame `index` of a `--source` stream (whose frames share one origin, e.g.
+/// `bag:FILE#12`, `realsense:SERIAL#345`, and whose frame numbers may restart after a reconnect)
+/// `STEM_NNNNNN_labels.png` with the index in the stream. Characters other than letters, digits,
+/// `.`, `-` and `_` become `_`.
+fn label_path(dir: &Path, name: &str, index: Option<u64>) -> std::path::PathBuf {
+    let file = match index {
+        Some(_) => name.rsplit_once('#').map_or(name, |(f, _)| f),
+        None => name,
+    };
+    let stem: String = Path::new(file)
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "frame".into());
-    dir.join(format!("{stem}_labels.png"))
+        .unwrap_or_else(|| "frame".into())
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    match index {
+        Some(i) => dir.join(format!("{stem}_{i:06}_labels.png")),
+        None => dir.join(format!("{stem}_labels.png")),
+    }
 }
 
 /// Where `detect` reads its frames.
@@ -268,20 +290,32 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 !args.frames.is_empty(),
                 "no frames given: pass depth images or directories (or --source)"
             );
-            let paths = exograsp_io::frames::expand_frame_args(&args.frames)?;
-            anyhow::ensure!(
-                !paths.is_empty(),
-                "no depth images found in the given directories"
-            );
-            Input::Paths(paths)
+            // Errors for a path that does not exist or a folder without depth images.
+            Input::Paths(exograsp_io::frames::expand_frame_args(&args.frames)?)
         }
     };
     let mut det = Detector::new(cfg)?;
-    // Label files of an earlier run are kept: refused before any frame, not frame by frame.
+    // Two frames that would write the same label file, and label files of an earlier run, are
+    // refused before any frame.
+    if let (Some(dir), Input::Paths(paths)) = (&args.labels_out, &input) {
+        let mut seen = std::collections::HashMap::new();
+        for p in paths {
+            if let Some(other) = seen.insert(label_path(dir, &p.display().to_string(), None), p) {
+                anyhow::bail!(
+                    "--labels-out {}: {} and {} would both write {}; label them in separate runs \
+                     (or rename one)",
+                    dir.display(),
+                    other.display(),
+                    p.display(),
+                    label_path(dir, &p.display().to_string(), None).display()
+                );
+            }
+        }
+    }
     if let (Some(dir), Input::Paths(paths), false) = (&args.labels_out, &input, args.overwrite) {
         let existing: Vec<_> = paths
             .iter()
-            .map(|p| label_path(dir, &p.display().to_string()))
+            .map(|p| label_path(dir, &p.display().to_string(), None))
             .filter(|l| l.exists())
             .collect();
         if let Some(first) = existing.first() {
@@ -313,6 +347,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         labels,
         label_buf: Vec::new(),
         viz: viz.as_ref(),
+        stream_index: matches!(input, Input::Source(_)),
     };
     let mut index: u64 = 0;
     let mut clock = Wall(Instant::now());

@@ -73,20 +73,22 @@ fn main() -> ExitCode {
     }
 }
 
-/// The error and its causes joined by ": ", leaving out a cause whose text the message already
-/// holds (errors that print their source, such as "FILE: cannot read: OS ERROR", would otherwise
-/// say the OS error twice).
+/// The error and its causes joined by ": ", leaving out a cause whose text ends the one before
+/// it (errors that print their source, such as "FILE: cannot read: OS ERROR", would otherwise say
+/// the OS error twice).
 fn render_error(e: &anyhow::Error) -> String {
     let mut out = String::new();
+    let mut prev = String::new();
     for cause in e.chain() {
         let text = cause.to_string();
-        if out.contains(&text) {
+        if prev.ends_with(&text) {
             continue;
         }
         if !out.is_empty() {
             out.push_str(": ");
         }
         out.push_str(&text);
+        prev = text;
     }
     out
 }
@@ -106,5 +108,11 @@ mod tests {
         // A context and a cause the message does not hold are kept.
         let e = anyhow::anyhow!("inner").context("reading --control c.toml");
         assert_eq!(render_error(&e), "reading --control c.toml: inner");
+        // A cause that only appears somewhere inside the message is still said.
+        let e = anyhow::anyhow!("timed out").context("no reply (timed out) from the board");
+        assert_eq!(
+            render_error(&e),
+            "no reply (timed out) from the board: timed out"
+        );
     }
 }

@@ -131,8 +131,13 @@ fn refuses_a_non_empty_directory_unless_forced() {
     // The object set is `--object-set` (`--set` is KEY=VALUE everywhere else; still accepted).
     for flag in ["--object-set", "--set"] {
         let mut seen = base.to_vec();
-        seen.extend_from_slice(&["--overwrite", flag, "seen"]);
+        seen.extend_from_slice(&["--overwrite", flag, "unseen"]);
         assert!(exograsp(&seen).status.success(), "{flag}");
+        let pool = read_json(&tmp.path().join("manifest.json"))["config"]["pool"].to_string();
+        assert!(
+            pool.contains("coffee_can") && !pool.contains("banana"),
+            "{flag}: {pool}"
+        );
     }
     assert_eq!(std::fs::read(tmp.path().join("mine.txt")).unwrap(), b"keep");
 }

@@ -294,7 +294,8 @@ impl DetectConfig {
     /// with a TOML value (`prosac.m0=500`, `target.rule="optical_axis"`, `dbscan.epsilon_mm=15`;
     /// a bare word such as `optical_axis` is taken as a string). The result is validated.
     pub fn from_toml_with_overrides(text: &str, overrides: &[String]) -> Result<Self, String> {
-        let base: toml::Table = toml::from_str(text).map_err(|e| one_line(&e))?;
+        // A syntax error in the text keeps toml's snippet with its caret.
+        let base: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
         let mut doc = base.clone();
         for o in overrides {
             apply_override(&mut doc, o)?;

@@ -544,9 +544,9 @@ pub fn load_set(
                 return Err(EvalError::Set {
                     path: dir.to_path_buf(),
                     message: format!(
-                        "no depth images here, but {} sub-folders of frames: an approach set \
-                         (`exograsp sim approach`)? Score it with `eval rsr`, or give one \
-                         sequence folder to `eval accuracy`",
+                        "no depth images here, but {} sub-folders of frames (an approach set of \
+                         `exograsp sim approach`, scored by `eval rsr`, or several sets: give \
+                         them to `eval accuracy` one by one)",
                         seqs.len()
                     ),
                 })

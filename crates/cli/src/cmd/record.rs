@@ -125,7 +125,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Creates `out`, or accepts it if it is an empty directory; never writes into a non-empty one.
 /// Whether `out` must be created (absent) or can be used as is (empty); a folder that is not
 /// empty is refused.
 fn check_out_dir(out: &Path) -> anyhow::Result<bool> {

@@ -406,7 +406,24 @@ mod tests {
         assert_eq!(stats.delivered, 3);
         let camera = stats.camera.expect("camera counters");
         assert_eq!((camera.delivered, camera.duplicates), (3, 3));
-        // Sources without counters (files, recordings, the simulator) report none.
-        assert_eq!(InboxStats::default().camera, None);
+    }
+
+    /// The same frames from a feed without counters (files, recordings, the simulator).
+    struct Plain(FakeCamera);
+
+    impl FrameFeed for Plain {
+        fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
+            self.0.next_frame()
+        }
+    }
+
+    #[test]
+    fn feeds_without_counters_report_none() {
+        let mut inbox = VirtualInbox::with_feed(Box::new(Plain(FakeCamera { sent: 0 })), None);
+        for step in 0..5 {
+            inbox.poll(step as f64 / 10.0);
+        }
+        assert_eq!(inbox.stats().delivered, 3);
+        assert_eq!(inbox.stats().camera, None);
     }
 }

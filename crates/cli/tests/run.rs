@@ -192,7 +192,15 @@ fn the_detectors_control_tau_fixes_the_loops_tau() {
         !fixed.is_empty() && fixed.iter().all(|&t| t == 330.0),
         "{fixed:?}"
     );
-    // Given twice, or the servo command `control.v`, is an error naming both places.
+    // The same in TOML's inline-table form.
+    let (out, log) = sim_run(
+        dir.path(),
+        "inline.jsonl",
+        &["--set", "control={tau_mm=320}"],
+    );
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    assert!(taus(&log).iter().all(|&t| t == 320.0));
+    // Given twice is an error naming both places.
     let ctl = dir.path().join("ctl.toml");
     std::fs::write(&ctl, "[vision.tau]\nmodel = \"fixed\"\ntau_mm = 300\n").unwrap();
     let mut args = SIM.to_vec();
@@ -209,14 +217,13 @@ fn the_detectors_control_tau_fixes_the_loops_tau() {
         err.contains("control.tau_mm") && err.contains("vision.tau"),
         "{err}"
     );
-    let mut args = SIM.to_vec();
-    args.extend_from_slice(&["--set", "control.v=120"]);
-    let out = run(&args);
-    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    // `control.v` (detect's servo command) has no effect on the loop, and a note says so.
+    let (out, _) = sim_run(dir.path(), "v.jsonl", &["--set", "control.v=120"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let err = stderr(&out);
     assert!(
-        stderr(&out).contains("cycle.close_velocity_per_s"),
-        "{}",
-        stderr(&out)
+        err.contains("note: control.v") && err.contains("cycle.close_velocity_per_s"),
+        "{err}"
     );
 }
 

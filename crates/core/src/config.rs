@@ -292,34 +292,73 @@ impl DetectConfig {
 
     /// Parses a TOML document (may be empty) and applies `overrides`, each `section.key=value`
     /// with a TOML value (`prosac.m0=500`, `target.rule="optical_axis"`, `dbscan.epsilon_mm=15`;
-    /// a bare word such as `optical_axis` is taken as a string). The result is validated.
+    /// a bare word such as `optical_axis` is taken as a string). The result is validated. An
+    /// override's error reads "override `KEY=VALUE`: what is wrong".
     pub fn from_toml_with_overrides(text: &str, overrides: &[String]) -> Result<Self, String> {
-        // A syntax error in the text keeps toml's snippet with its caret.
-        let base: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
-        let mut doc = base.clone();
-        for o in overrides {
-            apply_override(&mut doc, o)?;
+        Self::from_toml_with_overrides_at(text, overrides).map_err(|e| match e.index {
+            Some(i) => format!("override `{}`: {}", overrides[i], e.message),
+            None => e.message,
+        })
+    }
+
+    /// [`Self::from_toml_with_overrides`], saying which override (if any) is at fault, so that a
+    /// caller can name the flag it came from.
+    pub fn from_toml_with_overrides_at(
+        text: &str,
+        overrides: &[String],
+    ) -> Result<Self, OverrideError> {
+        let check = |t: toml::Table| -> Result<Self, String> {
+            let cfg: Self = t.try_into().map_err(|e: toml::de::Error| one_line(&e))?;
+            cfg.validate().map_err(|e| e.to_string())?;
+            Ok(cfg)
+        };
+        let e = match check(merged_document(text, overrides)?) {
+            Ok(cfg) => return Ok(cfg),
+            Err(e) => e,
+        };
+        // Say which input is wrong: the text itself, or the first override that breaks it.
+        let mut t = merged_document(text, &[])?;
+        if let Err(message) = check(t.clone()) {
+            return Err(OverrideError {
+                index: None,
+                message,
+            });
         }
-        let parse = |t: toml::Table| -> Result<Self, String> {
-            t.try_into().map_err(|e: toml::de::Error| one_line(&e))
-        };
-        let cfg = match parse(doc) {
-            Ok(cfg) => cfg,
-            // Say which input is wrong: the text itself, or the first override that breaks it.
-            Err(e) => {
-                parse(base.clone())?;
-                let mut t = base;
-                for o in overrides {
-                    apply_override(&mut t, o)?;
-                    if let Err(e) = parse(t.clone()) {
-                        return Err(format!("override `{o}`: {e}"));
-                    }
+        for (i, o) in overrides.iter().enumerate() {
+            let at = |message| OverrideError {
+                index: Some(i),
+                message,
+            };
+            apply_override(&mut t, o).map_err(at)?;
+            check(t.clone()).map_err(at)?;
+        }
+        // Not reached: applying every override in order rebuilds the merged document.
+        Err(OverrideError {
+            index: None,
+            message: e,
+        })
+    }
+
+    /// The dotted keys (`prosac.tau_mm`, `min_valid_points`) that `text` and `overrides` give,
+    /// merged as [`Self::from_toml_with_overrides`] merges them: what the user set, as opposed
+    /// to the defaults.
+    pub fn given_keys(text: &str, overrides: &[String]) -> Result<Vec<String>, OverrideError> {
+        fn walk(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                match v.as_table() {
+                    Some(sub) => walk(&key, sub, out),
+                    None => out.push(key),
                 }
-                return Err(e);
             }
-        };
-        cfg.validate().map_err(|e| e.to_string())?;
-        Ok(cfg)
+        }
+        let mut out = Vec::new();
+        walk("", &merged_document(text, overrides)?, &mut out);
+        Ok(out)
     }
 
     /// The DBSCAN radius in effect, mm.
@@ -458,10 +497,36 @@ fn one_line(e: &dyn std::fmt::Display) -> String {
         .join(" ")
 }
 
+/// Why a configuration text with overrides is refused.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OverrideError {
+    /// The override at fault (index into the overrides), or `None`: the text itself, or the
+    /// merged result (a parameter out of range, named in the message).
+    pub index: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// `text` parsed, then `overrides` applied in order.
+fn merged_document(text: &str, overrides: &[String]) -> Result<toml::Table, OverrideError> {
+    // A syntax error in the text keeps toml's snippet with its caret.
+    let mut doc: toml::Table = toml::from_str(text).map_err(|e| OverrideError {
+        index: None,
+        message: e.to_string(),
+    })?;
+    for (i, o) in overrides.iter().enumerate() {
+        apply_override(&mut doc, o).map_err(|message| OverrideError {
+            index: Some(i),
+            message,
+        })?;
+    }
+    Ok(doc)
+}
+
 /// Sets `key=value` (a dotted key; the value in TOML syntax, else taken as a string) in `doc`.
 fn apply_override(doc: &mut toml::Table, o: &str) -> Result<(), String> {
     let (key, value) = o.split_once('=').ok_or_else(|| {
-        format!("override `{o}`: expected KEY=VALUE, e.g. prosac.tau_mm=8 or min_valid_points=500")
+        "expected KEY=VALUE, e.g. prosac.tau_mm=8 or min_valid_points=500".to_string()
     })?;
     let value = value.trim();
     let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
@@ -476,7 +541,7 @@ fn apply_override(doc: &mut toml::Table, o: &str) -> Result<(), String> {
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         table = entry
             .as_table_mut()
-            .ok_or_else(|| format!("override `{o}`: `{part}` is not a section"))?;
+            .ok_or_else(|| format!("`{part}` is not a section"))?;
     }
     table.insert(path[path.len() - 1].to_string(), parsed);
     Ok(())
@@ -542,5 +607,29 @@ mod tests {
         assert!(e.starts_with("unknown field `mo`"), "{e}");
         let e = DetectConfig::from_toml_with_overrides("", &["prosac.tau_mm".into()]).unwrap_err();
         assert!(e.contains("expected KEY=VALUE"), "{e}");
+        // A value out of range is blamed on the override that gave it, not on the file.
+        let e = DetectConfig::from_toml_with_overrides_at(
+            "[prosac]\nm0 = 300\n",
+            &["cloud.decimation=2".into(), "prosac.tau_mm=-1".into()],
+        )
+        .unwrap_err();
+        assert_eq!(e.index, Some(1), "{e:?}");
+        assert!(e.message.contains("prosac.tau_mm"), "{e:?}");
+        // The keys the user gave, merged, inline tables included.
+        let mut k = DetectConfig::given_keys(
+            "min_valid_points = 500\n[prosac]\nm0 = 300\n",
+            &["control={tau_mm=330}".into(), "prosac.seed=2".into()],
+        )
+        .unwrap();
+        k.sort();
+        assert_eq!(
+            k,
+            [
+                "control.tau_mm",
+                "min_valid_points",
+                "prosac.m0",
+                "prosac.seed"
+            ]
+        );
     }
 }

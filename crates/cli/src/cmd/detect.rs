@@ -93,23 +93,30 @@ impl Clock for Wall {
     }
 }
 
-/// Loads the configuration of `--config` and `--set`.
+/// Reads the detector configuration: the `--config` file (if any), then the `--set` overrides.
 pub fn load_config(config: Option<&Path>, set: &[String]) -> anyhow::Result<DetectConfig> {
+    load_config_named(config, set, &|_| "--set")
+}
+
+/// [`load_config`] with overrides from several flags: `flag_of(i)` names the flag override `i`
+/// came from (`--set`, `--sweep`), for the error message.
+pub fn load_config_named(
+    config: Option<&Path>,
+    overrides: &[String],
+    flag_of: &dyn Fn(usize) -> &'static str,
+) -> anyhow::Result<DetectConfig> {
     let text = match config {
         Some(p) => {
             std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
         }
         None => String::new(),
     };
-    DetectConfig::from_toml_with_overrides(&text, set).map_err(|e| {
-        // An override's error is about that `--set`, not the file.
-        let set_error = e
-            .strip_prefix("override `")
-            .and_then(|rest| rest.split_once("`: "));
-        match (set_error, config) {
-            (Some((o, msg)), _) => anyhow::anyhow!("--set {o}: {msg}"),
-            (None, Some(p)) => anyhow::anyhow!("{}: {e}", p.display()),
-            (None, None) => anyhow::anyhow!("{e}"),
+    DetectConfig::from_toml_with_overrides_at(&text, overrides).map_err(|e| {
+        match (e.index, config) {
+            // An override's error is about that flag, not the file.
+            (Some(i), _) => anyhow::anyhow!("{} {}: {}", flag_of(i), overrides[i], e.message),
+            (None, Some(p)) => anyhow::anyhow!("{}: {}", p.display(), e.message),
+            (None, None) => anyhow::anyhow!("{}", e.message),
         }
     })
 }

@@ -174,7 +174,10 @@ fn settings(c: &Common) -> anyhow::Result<Vec<Setting>> {
 }
 
 fn detector(c: &Common, overrides: &[String]) -> anyhow::Result<(DetectConfig, Detector)> {
-    let cfg = crate::cmd::detect::load_config(c.config.as_deref(), overrides)?;
+    // A setting's overrides are the `--set` ones, then one per `--sweep`.
+    let n_set = c.set.len();
+    let flag_of = move |i: usize| if i < n_set { "--set" } else { "--sweep" };
+    let cfg = crate::cmd::detect::load_config_named(c.config.as_deref(), overrides, &flag_of)?;
     let det = Detector::new(cfg.clone())?;
     Ok((cfg, det))
 }

@@ -165,67 +165,58 @@ fn positive(name: &str, v: Option<f64>) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Keys of the detector's `[control]` section (eq. 15's law, `control.tau_mm` / `gate` / `v`)
-/// that the user gave, in the `--config` file or with `--set`.
-fn control_law_keys(a: &Args) -> anyhow::Result<Vec<String>> {
-    let mut keys = Vec::new();
-    if let Some(p) = &a.config {
-        let text = std::fs::read_to_string(p)
-            .with_context(|| format!("reading config {}", p.display()))?;
-        let doc: toml::Table =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-        if let Some(t) = doc.get("control").and_then(|v| v.as_table()) {
-            keys.extend(t.keys().cloned());
-        }
-    }
-    for o in &a.set {
-        if let Some(k) = o
-            .split_once('=')
-            .and_then(|(k, _)| k.trim().strip_prefix("control."))
-        {
-            keys.push(k.to_string());
-        }
-    }
-    Ok(keys)
-}
-
 /// The run loop's vision mode has its own τ model (`vision.tau` in `--control`, adaptive by
 /// default); a τ or gate the user gives for eq. 15 in the detector's configuration
 /// (`--set control.tau_mm=…`, `[control]` in `--config`) applies to it too: a fixed τ. Given in
-/// both places, or `control.v` (detect's servo command; the loop closes at
-/// `cycle.close_velocity_per_s`), it is an error rather than one of them silently ignored.
+/// both places it is an error rather than one of them silently ignored. `control.v` (the servo
+/// command `detect` reports) has no counterpart in the loop, which closes the glove at
+/// `cycle.close_velocity_per_s`: a note says so. Other modes have no τ: nothing to do.
 fn apply_control_law(
     controller: &mut ControllerConfig,
     detect: &exograsp_core::DetectConfig,
     a: &Args,
 ) -> anyhow::Result<()> {
-    let keys = control_law_keys(a)?;
+    if a.mode != Mode::Vision {
+        return Ok(());
+    }
+    let text = match &a.config {
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
+        }
+        None => String::new(),
+    };
+    // The file and the overrides were checked by `load_config`: this cannot fail on them.
+    let keys: Vec<String> = exograsp_core::DetectConfig::given_keys(&text, &a.set)
+        .map_err(|e| anyhow::anyhow!("{}", e.message))?
+        .into_iter()
+        .filter_map(|k| k.strip_prefix("control.").map(str::to_string))
+        .collect();
     if keys.is_empty() {
         return Ok(());
     }
-    anyhow::ensure!(
-        !keys.iter().any(|k| k == "v"),
-        "control.v is the servo command `exograsp detect` reports for eq. 15; the run loop closes \
-         the glove at cycle.close_velocity_per_s (set it in a --control file)"
-    );
+    if keys.iter().any(|k| k == "v") {
+        eprintln!(
+            "exograsp run: note: control.v is the servo command `exograsp detect` reports for \
+             eq. 15; the run loop closes the glove at cycle.close_velocity_per_s (a --control \
+             setting)"
+        );
+    }
     if let Some(p) = &a.control {
         let text = std::fs::read_to_string(p)
             .with_context(|| format!("reading --control {}", p.display()))?;
         let doc: toml::Table =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
         let vision = doc.get("vision").and_then(|v| v.as_table());
-        for (core_key, vision_key) in [("tau_mm", "tau"), ("gate", "gate")] {
+        for (core_key, vision_key, what) in [
+            ("tau_mm", "tau", "trigger distance τ"),
+            ("gate", "gate", "distance gate"),
+        ] {
             anyhow::ensure!(
                 !(keys.iter().any(|k| k == core_key)
                     && vision.is_some_and(|t| t.contains_key(vision_key))),
                 "control.{core_key} (detector configuration) and vision.{vision_key} (--control \
-                 {}) both set the vision mode's {}; give it in one place",
+                 {}) both set the vision mode's {what}; give it in one place",
                 p.display(),
-                if core_key == "gate" {
-                    "distance gate"
-                } else {
-                    "trigger distance τ"
-                }
             );
         }
     }

@@ -16,9 +16,11 @@
 #                      may pick a distractor nearer the camera than the approached object)
 #
 # The sets are committed as their commands and seeds plus one SHA-256 digest per set
-# (scripts/eval/benchmark.sha256, over every file's path and SHA-256), so a regenerated set is
-# checked to be the one the README's figures were measured on. After a deliberate generator
-# change: EXOGRASP_UPDATE_BENCHMARK_SUMS=1 scripts/eval/benchmark.sh (rewrites the digests).
+# (scripts/eval/benchmark.sha256, over every file's path and SHA-256, the manifest.json with the
+# generator's version included), so a regenerated set is checked to be the one the README's
+# figures were measured on. After a deliberate generator change (or version bump):
+# EXOGRASP_UPDATE_BENCHMARK_SUMS=1 scripts/eval/benchmark.sh NEW_EMPTY_DIR (rewrites the digests
+# from freshly generated sets; refused if a set folder already exists there).
 set -euo pipefail
 out="${1:-/tmp/exograsp-bench}"
 shift || true
@@ -33,6 +35,11 @@ digest() {
     sha256sum | cut -d' ' -f1
 }
 gen() {
+  if [[ "${EXOGRASP_UPDATE_BENCHMARK_SUMS:-}" == 1 && -e "$out/$1" ]]; then
+    echo "benchmark.sh: $out/$1 exists; the digest update hashes freshly generated sets only:" \
+      "give an empty OUT_DIR" >&2
+    exit 1
+  fi
   [[ -d "$out/$1" ]] || "$bin" sim "${@:2}" --out "$out/$1"
   local got want
   got="$(digest "$1")"

@@ -29,6 +29,7 @@ pub mod intrinsics;
 pub mod labels;
 pub mod npy;
 mod pngio;
+pub use pngio::DECODE_LIMIT_BYTES;
 pub mod source;
 #[cfg(test)]
 mod testutil;

@@ -5,7 +5,7 @@ use std::io::Cursor;
 use crate::error::FormatError;
 
 /// Largest pixel buffer the decoder allocates (256 MiB: a 16-bit 8192×8192 image and then some).
-pub(crate) const DECODE_LIMIT_BYTES: usize = 256 * 1024 * 1024;
+pub const DECODE_LIMIT_BYTES: usize = 256 * 1024 * 1024;
 
 /// A decoded single-channel PNG.
 pub(crate) struct GrayPng {

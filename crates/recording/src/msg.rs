@@ -294,7 +294,10 @@ const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
 /// Decodes a 16-bit grayscale PNG into `(width, height, values)`.
 pub fn decode_png16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), PixelError> {
     let bad = |e: png::DecodingError| PixelError::Compressed(format!("PNG: {e}"));
-    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    // The same allocation cap as the depth-file decoder (the image buffer, then the values).
+    let limit = exograsp_io::DECODE_LIMIT_BYTES;
+    let mut decoder =
+        png::Decoder::new_with_limits(std::io::Cursor::new(bytes), png::Limits { bytes: limit });
     decoder.set_transformations(png::Transformations::IDENTITY);
     let mut reader = decoder.read_info().map_err(bad)?;
     let info = reader.info();
@@ -307,13 +310,16 @@ pub fn decode_png16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), PixelError> {
     let (width, height) = (info.width, info.height);
     let needed = u64::from(width) * u64::from(height) * 2;
     // A PNG header can claim any size; refuse what no depth camera makes before allocating.
-    if needed > 1 << 30 {
+    if needed > limit as u64 {
         return Err(PixelError::Compressed(format!(
-            "PNG claims {width}x{height} pixels, larger than any depth stream"
+            "PNG claims {width}x{height} pixels ({needed} bytes), more than the {limit}-byte limit \
+             (larger than any depth stream)"
         )));
     }
     let mut buf = vec![0u8; reader.output_buffer_size()];
     let frame = reader.next_frame(&mut buf).map_err(bad)?;
+    // Read on to IEND, as the depth-file decoder does: a truncated PNG is refused.
+    reader.finish().map_err(bad)?;
     let bytes = &buf[..frame.buffer_size()];
     Ok((
         width,
@@ -328,6 +334,60 @@ pub fn decode_png16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), PixelError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A PNG of a 16-bit grayscale IHDR claiming `width` × `height`, with no image data.
+    fn png_header_only(width: u32, height: u32) -> Vec<u8> {
+        fn crc32(bytes: &[u8]) -> u32 {
+            let mut c = !0u32;
+            for &b in bytes {
+                c ^= u32::from(b);
+                for _ in 0..8 {
+                    c = if c & 1 == 1 {
+                        0xEDB8_8320 ^ (c >> 1)
+                    } else {
+                        c >> 1
+                    };
+                }
+            }
+            !c
+        }
+        let mut ihdr = b"IHDR".to_vec();
+        ihdr.extend_from_slice(&width.to_be_bytes());
+        ihdr.extend_from_slice(&height.to_be_bytes());
+        ihdr.extend_from_slice(&[16, 0, 0, 0, 0]);
+        let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+        png.extend_from_slice(&13u32.to_be_bytes());
+        png.extend_from_slice(&ihdr);
+        png.extend_from_slice(&crc32(&ihdr).to_be_bytes());
+        // An empty IDAT, so that the header is read in full.
+        png.extend_from_slice(&0u32.to_be_bytes());
+        png.extend_from_slice(b"IDAT");
+        png.extend_from_slice(&crc32(b"IDAT").to_be_bytes());
+        png
+    }
+
+    #[test]
+    fn png16_refuses_sizes_past_the_decode_limit_before_allocating() {
+        // 16384 × 16384 × 2 bytes = 512 MiB > 256 MiB.
+        let err = decode_png16(&png_header_only(16384, 16384)).unwrap_err();
+        assert!(err.to_string().contains("limit"), "{err}");
+    }
+
+    #[test]
+    fn png16_refuses_a_png_cut_before_iend() {
+        let mut enc = Vec::new();
+        {
+            let mut w = png::Encoder::new(&mut enc, 4, 3);
+            w.set_color(png::ColorType::Grayscale);
+            w.set_depth(png::BitDepth::Sixteen);
+            let mut w = w.write_header().unwrap();
+            w.write_image_data(&[7u8; 24]).unwrap();
+        }
+        let (w, h, v) = decode_png16(&enc).unwrap();
+        assert_eq!((w, h, v.len()), (4, 3, 12));
+        // Without its 12-byte IEND chunk.
+        assert!(decode_png16(&enc[..enc.len() - 12]).is_err());
+    }
 
     #[test]
     fn f32_values_keep_their_decimal_meaning() {

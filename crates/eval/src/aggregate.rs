@@ -54,6 +54,12 @@ pub struct FrameRecord {
     /// (‖c‖₂ for eq. 14, √(x² + y²) for the optical-axis rule), mm; `None` when unknown. Empty
     /// when not computed.
     pub rule_distance_mm: Vec<Option<f64>>,
+    /// Per object (by index): points of the detector's cloud (after decimation) on its true
+    /// pixels. Empty when not computed.
+    pub cloud_points: Vec<usize>,
+    /// The scored configuration's `target.min_cluster_points`: fewer cloud points on an object
+    /// and the detector cannot pick it.
+    pub min_cluster_points: usize,
 }
 
 /// Mean of `x` (`None` when empty).
@@ -214,6 +220,11 @@ pub struct FrameRow {
     pub margin_mm: Option<f64>,
     /// Outcome.
     pub outcome: TargetOutcome,
+    /// Points of the detector's cloud on the true target's pixels (after decimation); below
+    /// `target.min_cluster_points` the detector cannot pick it, whatever its segmentation.
+    pub true_target_cloud_points: Option<usize>,
+    /// Whether the true target has at least `target.min_cluster_points` cloud points.
+    pub true_target_pickable: Option<bool>,
     /// Plane IoU.
     pub plane_iou: Option<f64>,
     /// Evaluated objects.
@@ -347,6 +358,10 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             (Some(on), Some(t)) if on != t => dist(on).zip(dist(t)).map(|(a, b)| a - b),
             _ => None,
         };
+        let true_target_cloud_points = s
+            .target
+            .true_object
+            .and_then(|t| r.cloud_points.get(t).copied());
         frames.push(FrameRow {
             frame: r.frame.clone(),
             status: r.status,
@@ -356,6 +371,8 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             target_iou: s.target.iou,
             margin_mm,
             outcome: s.target.outcome,
+            true_target_cloud_points,
+            true_target_pickable: true_target_cloud_points.map(|n| n >= r.min_cluster_points),
             plane_iou: s.plane_iou,
             objects_evaluated: f_eval,
             objects_recalled: f_rec,
@@ -474,6 +491,9 @@ mod tests {
             rule_distance_mm: (0..names.len())
                 .map(|j| Some(500.0 + 7.5 * j as f64))
                 .collect(),
+            // Object j has 20 + 10·j cloud points; 30 are needed.
+            cloud_points: (0..names.len()).map(|j| 20 + 10 * j).collect(),
+            min_cluster_points: 30,
         }
     }
 
@@ -494,6 +514,9 @@ mod tests {
         assert_eq!(r.frames[0].outcome, TargetOutcome::OtherObject);
         assert_eq!(r.frames[0].target_on.as_deref(), Some("cup"));
         assert_eq!(r.frames[0].margin_mm, Some(7.5));
+        // The true target (banana, 20 cloud points) is one the detector cannot pick.
+        assert_eq!(r.frames[0].true_target_cloud_points, Some(20));
+        assert_eq!(r.frames[0].true_target_pickable, Some(false));
         // Correct targets have no margin.
         let g = record(
             "g",
@@ -504,7 +527,9 @@ mod tests {
             &[("banana", Seen), ("cup", Unseen)],
             1.0,
         );
-        assert_eq!(accuracy_report(&[g]).frames[0].margin_mm, None);
+        let r = accuracy_report(&[g]);
+        assert_eq!(r.frames[0].margin_mm, None);
+        assert_eq!(r.frames[0].true_target_pickable, Some(true));
     }
 
     #[test]

@@ -52,6 +52,11 @@ fn detect_and_score(
         timing_ms: d.timing_ms,
         score,
         rule_distance_mm: frame.rule_distances_mm(det.config().target.rule),
+        cloud_points: crate::truth_target::cloud_points_per_object(
+            &frame.truth,
+            &det.cloud().pixel,
+        ),
+        min_cluster_points: det.config().target.min_cluster_points,
     })
 }
 

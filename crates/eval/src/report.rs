@@ -167,6 +167,14 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
                 ),
                 status_name(f.status)
             );
+            if let (Some(false), Some(n)) = (f.true_target_pickable, f.true_target_cloud_points) {
+                let _ = writeln!(
+                    out,
+                    "  {:<24} (the true target has {n} points in the decimated cloud, fewer than \
+                     target.min_cluster_points: the detector cannot pick it)",
+                    ""
+                );
+            }
         }
     }
     out

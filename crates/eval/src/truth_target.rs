@@ -52,6 +52,23 @@ pub fn object_centroids_mm(
         .collect()
 }
 
+/// Per object: how many of the cloud's points (their pixel indices, `PointCloud::pixel`) lie on
+/// its true pixels.
+pub fn cloud_points_per_object(truth: &TruthImage, pixels: &[u32]) -> Vec<usize> {
+    let mut n = vec![0usize; truth.objects()];
+    for &p in pixels {
+        let Some(&c) = truth.codes.get(p as usize) else {
+            continue;
+        };
+        if c >= CODE_OBJECT0 {
+            if let Some(k) = n.get_mut(usize::from(c - CODE_OBJECT0)) {
+                *k += 1;
+            }
+        }
+    }
+    n
+}
+
 /// One possible true target: an object's pixel count and centroid.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {

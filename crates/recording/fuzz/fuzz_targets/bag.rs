@@ -4,25 +4,12 @@
 #![no_main]
 
 #[path = "common.rs"]
+#[macro_use]
 mod common;
 
 use exograsp_recording::ros1::BagSource;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    let path = common::scratch_file(data, "bag");
-    let mut source = match BagSource::open(&path) {
-        Ok(s) => s,
-        Err(e) => return common::report("open", &e.to_string()),
-    };
-    let (w, h) = (
-        source.info().intrinsics.width,
-        source.info().intrinsics.height,
-    );
-    assert_eq!(
-        (source.info().stream.width, source.info().stream.height),
-        (w, h)
-    );
-    let outcome = common::drain(|| source.next_frame(), w, h);
-    common::report("(frames, errors)", &outcome);
+    recording_target!(data, "bag", BagSource::open);
 });

@@ -49,3 +49,26 @@ pub fn report(what: &str, outcome: &dyn std::fmt::Debug) {
         eprintln!("{what}: {outcome:?}");
     }
 }
+
+/// The whole of a recording target: `data` written to a scratch `.EXT` file, opened with `OPEN`
+/// (a reader with `info()` and `next_frame()`), its stream's size checked against its camera
+/// info, then every frame read and checked ([`drain`]).
+macro_rules! recording_target {
+    ($data:expr, $ext:literal, $open:path) => {{
+        let path = common::scratch_file($data, $ext);
+        let mut source = match $open(&path) {
+            Ok(s) => s,
+            Err(e) => return common::report("open", &e.to_string()),
+        };
+        let (w, h) = (
+            source.info().intrinsics.width,
+            source.info().intrinsics.height,
+        );
+        assert_eq!(
+            (source.info().stream.width, source.info().stream.height),
+            (w, h)
+        );
+        let outcome = common::drain(|| source.next_frame(), w, h);
+        common::report("(frames, errors)", &outcome);
+    }};
+}

@@ -306,25 +306,23 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     // refused before any frame.
     if let (Some(dir), Input::Paths(paths)) = (&args.labels_out, &input) {
         let mut seen = std::collections::HashMap::new();
+        let mut existing = Vec::new();
         for p in paths {
-            if let Some(other) = seen.insert(label_path(dir, &p.display().to_string(), None), p) {
+            let label = label_path(dir, &p.display().to_string(), None);
+            if !args.overwrite && label.exists() {
+                existing.push(label.clone());
+            }
+            if let Some(other) = seen.insert(label.clone(), p) {
                 anyhow::bail!(
                     "--labels-out {}: {} and {} would both write {}; label them in separate runs \
                      (or rename one)",
                     dir.display(),
                     other.display(),
                     p.display(),
-                    label_path(dir, &p.display().to_string(), None).display()
+                    label.display()
                 );
             }
         }
-    }
-    if let (Some(dir), Input::Paths(paths), false) = (&args.labels_out, &input, args.overwrite) {
-        let existing: Vec<_> = paths
-            .iter()
-            .map(|p| label_path(dir, &p.display().to_string(), None))
-            .filter(|l| l.exists())
-            .collect();
         if let Some(first) = existing.first() {
             anyhow::bail!(
                 "--labels-out {}: {} of the {} label files already exist (first: {}); pass \

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod cmd;
+mod viz;
 
 /// Point-cloud grasping for a soft hand exoskeleton.
 #[derive(Parser)]

@@ -154,7 +154,7 @@ fn a_live_camera_needs_the_feature() {
 }
 
 #[test]
-fn a_missing_recording_or_a_simulated_source_creates_nothing() {
+fn a_missing_recording_or_a_bad_simulated_source_creates_nothing() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let missing = tmp.path().join("missing.bag");
@@ -167,11 +167,46 @@ fn a_missing_recording_or_a_simulated_source_creates_nothing() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing.bag"));
     assert!(!out.exists());
-    let o = record(&["--source", "sim:approach", "--out", out.to_str().unwrap()]);
+    let o = record(&[
+        "--source",
+        "sim:approach:teapot",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("exograsp sim approach"), "{err}");
+    assert!(err.contains("unknown object \"teapot\""), "{err}");
     assert!(!out.exists());
+}
+
+/// One `--source` grammar for every command: `record` saves simulated frames (and says that
+/// their ground truth is `sim approach`'s), `detect` reads them.
+#[test]
+fn record_and_detect_take_the_simulator_as_a_source() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let spec = "sim:approach:cup?frames=3&size=160x120&seed=4";
+    let o = record(&["--source", spec, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("exograsp sim approach"), "{err}");
+    let pngs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
+    assert_eq!(pngs, 3);
+    let o = Command::new(env!("CARGO_BIN_EXE_exograsp"))
+        .args(["detect", "--source", spec])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
 }
 
 /// `detect` and `run` take the same live-camera specs as `record` (and say the same without the

@@ -12,7 +12,12 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use super::run::runloop::Requests;
+use exograsp_control::ControllerConfig;
+use exograsp_runtime::actuator::ActuatorSpec;
+use exograsp_runtime::source::{SimSpec, SourceSpec};
+use exograsp_runtime::{Requests, RunOptions};
+
+use super::run::Prepared;
 
 /// Arguments (all optional).
 #[derive(clap::Args)]
@@ -33,52 +38,55 @@ pub struct Args {
     #[arg(long)]
     pub overwrite: bool,
     #[command(flatten)]
-    pub rerun: super::run::runloop::viz::RerunArgs,
+    pub rerun: crate::viz::RerunArgs,
 }
 
 /// The demo's default seed: a scene where the approached banana becomes the eq. 14 target
 /// during the approach.
 pub const DEMO_SEED: u64 = 6;
 
-/// The `exograsp run` arguments the demo uses.
-fn run_args(a: &Args) -> super::run::Args {
-    super::run::Args {
-        source: Some(format!("sim:approach:{}", a.object)),
-        mode: super::run::Mode::Vision,
-        actuator: "sim".into(),
-        config: None,
-        set: vec!["cloud.decimation=3".into()],
-        control: None,
-        script: None,
-        log: a.log.clone(),
-        overwrite: a.overwrite,
-        rerun: a.rerun.clone(),
-        fps: Some(10.0),
-        fast: !a.real_time,
-        tick_hz: 100.0,
-        duration_s: None,
-        hold_s: Some(2.0),
-        start_disarmed: false,
-        stall_after_frames: None,
-        stats_every: None,
-        stdin: false,
-        tail_s: 0.0,
-        intrinsics: None,
-        depth_unit: None,
+/// The run the demo makes: the README's fixed settings, typed.
+fn prepared(a: &Args) -> anyhow::Result<Prepared> {
+    a.rerun.check_available()?;
+    let mut detect = exograsp_core::DetectConfig::default();
+    detect.cloud.decimation = 3;
+    let sim = SimSpec {
+        object: a.object.clone(),
         seed: a.seed,
-        sim_frames: 100,
-        sim_size: "320x240".into(),
-        sim_dwell_s: 5.0,
-        quiet: false,
-    }
+        frames: 100,
+        fps: 10.0,
+        width: 320,
+        height: 240,
+        dwell_s: 5.0,
+        min_target_px: exograsp_sim::min_target_px(&detect),
+    };
+    let mut controller = ControllerConfig {
+        start_armed: true,
+        ..ControllerConfig::default()
+    };
+    controller.cycle.hold_time_s = Some(2.0);
+    let options = RunOptions {
+        controller,
+        detect,
+        source: Some(SourceSpec::Sim(sim)),
+        fps: Some(10.0),
+        actuator: ActuatorSpec::Sim(Default::default()),
+        virtual_time: !a.real_time,
+        tail_s: 0.0,
+        ..RunOptions::default()
+    };
+    options.validate()?;
+    Ok(Prepared {
+        options,
+        rerun: a.rerun.clone(),
+    })
 }
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     exograsp_sim::catalogue::object_by_name(&args.object)
         .map_err(|e| anyhow::anyhow!("--object {}: {e}", args.object))?;
-    let ra = run_args(&args);
-    let p = super::run::prepare(&ra)?;
+    let p = prepared(&args)?;
     let stdout = std::io::stdout();
     {
         let mut o = stdout.lock();

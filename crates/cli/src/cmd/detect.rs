@@ -16,7 +16,7 @@ use exograsp_io::source::Frame;
 use exograsp_io::{read_depth_with_info, read_intrinsics, Overwrite};
 use serde_json::{json, Value};
 
-use super::run::runloop::viz::{open_detect, DetectViz, RerunArgs};
+use crate::viz::{open_detect, DetectViz, RerunArgs};
 
 /// How frames are read and which parameters apply: shared by the commands that run the detector
 /// on files (`detect`, `render`).
@@ -74,9 +74,10 @@ pub struct Args {
     #[command(flatten)]
     pub rerun: RerunArgs,
     /// Read frames from a source instead of files: `bag:FILE` (RealSense .bag / .db3),
-    /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one), or with the `realsense`
-    /// feature `realsense[:SERIAL][?OPTIONS]` (a live camera) / `realsense-bag:FILE`
-    /// (librealsense playback; docs/realsense.md).
+    /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one),
+    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (the simulator), or
+    /// with the `realsense` feature `realsense[:SERIAL][?OPTIONS]` (a live camera) /
+    /// `realsense-bag:FILE` (librealsense playback; docs/realsense.md).
     #[arg(long, value_name = "SPEC", conflicts_with = "frames")]
     pub source: Option<String>,
     /// Depth frames: 16-bit PNG or .npy (uint16 / float32 metres); a directory means every
@@ -291,7 +292,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let given = args.frames_from.intrinsics_file()?;
     // The input first: nothing is created (label folder, .rrd) for a run that has no frames.
     let input = match &args.source {
-        Some(spec) => Input::Source(exograsp_recording::open_source(spec)?),
+        Some(spec) => {
+            let sim = exograsp_runtime::source::SimSpec {
+                min_target_px: exograsp_sim::min_target_px(&cfg),
+                ..Default::default()
+            };
+            Input::Source(exograsp_runtime::source::open(spec, &sim)?)
+        }
         None => {
             anyhow::ensure!(
                 !args.frames.is_empty(),

@@ -17,6 +17,8 @@ use exograsp_io::{write_atomic, write_depth_png, Overwrite};
 #[derive(clap::Args)]
 pub struct Args {
     /// Depth source: `bag:FILE` (a RealSense .bag or .db3), `dir:PATH` (a frame folder),
+    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (the simulator's
+    /// frames, without their ground truth),
     /// `realsense[:SERIAL][?width=&height=&fps=&rate=&timeout_ms=&reset=&reconnect=]` (a live
     /// camera) or `realsense-bag:FILE` (librealsense's own playback); the last two need the
     /// `realsense` feature (docs/realsense.md).
@@ -33,16 +35,16 @@ pub struct Args {
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.source.starts_with("sim:") {
-        bail!(
-            "--source {}: record saves cameras, recordings and frame folders; simulated frames \
-             are written by `exograsp sim approach --out DIR` (with their ground truth)",
+        eprintln!(
+            "exograsp record: note: only the depth frames of --source {} are saved; `exograsp \
+             sim approach --out DIR` writes simulated sequences with their ground truth",
             args.source
         );
     }
     // The folder is checked first and made only once the source is open: a bad source leaves
     // nothing behind.
     let create = check_out_dir(&args.out)?;
-    let mut source = exograsp_recording::open_source(&args.source)
+    let mut source = exograsp_runtime::source::open(&args.source, &Default::default())
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("opening source `{}`", args.source))?;
     if create {

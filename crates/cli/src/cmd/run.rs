@@ -7,7 +7,8 @@
 //!
 //! - `SRC`: `dir:PATH` or `PATH` (a frame folder, played at `--fps`, default 10), `bag:FILE`
 //!   (a RealSense recording, at its own timestamps unless `--fps`), `sim:approach[:OBJECT]`
-//!   (an approach sequence rendered live by the simulator at `--fps`, seeded by `--seed`).
+//!   (an approach sequence rendered live by the simulator at `--fps`, seeded by `--seed`; the
+//!   same grammar as every command's `--source`, see `exograsp_runtime::source`).
 //! - The newest frame is always the one processed (single-slot mailbox, drops counted); the
 //!   controller ticks at `--tick-hz` (100) also between frames.
 //! - `--fast`: simulated time (one tick per step, no sleeping; deterministic). Default: real
@@ -17,13 +18,10 @@
 //! - `--rerun` / `--rerun-save FILE.rrd` (binaries built with `--features rerun`): every
 //!   processed frame and controller tick streamed to Rerun, off the loop's thread; in real time
 //!   a frame arriving while the logger is busy is skipped for visualisation, never waited for
-//!   (see `runloop::viz`).
+//!   (see `crate::viz`).
 //! - Exit status: 0 = the run ended normally, 3 = the safety supervisor faulted during the run
 //!   (the glove was released by it), 2 = an error (the glove is released and the log flushed
 //!   first whenever the loop had started).
-
-#[path = "../runloop/mod.rs"]
-pub(crate) mod runloop;
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -32,15 +30,13 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use anyhow::Context;
-use exograsp_control::glove_sim::GloveSimConfig;
 use exograsp_control::script::Script;
 use exograsp_control::{ControllerConfig, ModeKind};
+use exograsp_runtime::actuator::ActuatorSpec;
+use exograsp_runtime::source::{parse_size, SimSpec, SourceSpec};
+use exograsp_runtime::{check_positive, EndReason, Outcome, Requests, RunLoop, RunOptions, Sinks};
 
-use runloop::actuator::{Actuator, SerialActuator, SimActuator};
-use runloop::inbox::{Inbox, ThreadInbox, VirtualInbox};
-use runloop::source::{FeedSpec, SimSpec};
-use runloop::viz::{RerunArgs, RunViz};
-use runloop::{EndReason, LoopConfig, Outcome, Requests, Sinks};
+use crate::viz::{RerunArgs, RunViz};
 
 /// Control mode on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -56,7 +52,9 @@ pub enum Mode {
 /// Arguments of `exograsp run`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// Depth source: `dir:PATH` or PATH (frame folder), `bag:FILE`, `sim:approach[:OBJECT]`,
+    /// Depth source: `dir:PATH` or PATH (frame folder), `bag:FILE`,
+    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (keys not given come
+    /// from --seed, --sim-frames, --fps, --sim-size, --sim-dwell-s),
     /// `realsense[:SERIAL][?OPTIONS]` (a live camera) or `realsense-bag:FILE` (librealsense
     /// playback); the last two need the `realsense` feature (docs/realsense.md). Optional in the
     /// force and button modes.
@@ -146,25 +144,6 @@ pub struct Args {
     pub quiet: bool,
 }
 
-fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
-    let bad = || anyhow::anyhow!("--sim-size: expected WIDTHxHEIGHT, e.g. 640x480, got `{s}`");
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
-    Ok((
-        w.trim().parse().map_err(|_| bad())?,
-        h.trim().parse().map_err(|_| bad())?,
-    ))
-}
-
-fn positive(name: &str, v: Option<f64>) -> anyhow::Result<()> {
-    if let Some(x) = v {
-        anyhow::ensure!(
-            x.is_finite() && x > 0.0,
-            "{name}: expected a finite value > 0, got {x}"
-        );
-    }
-    Ok(())
-}
-
 /// The run loop's vision mode has its own τ model (`vision.tau` in `--control`, adaptive by
 /// default); a τ or gate the user gives for eq. 15 in the detector's configuration
 /// (`--set control.tau_mm=…`, `[control]` in `--config`) applies to it too: a fixed τ. Given in
@@ -233,27 +212,15 @@ fn apply_control_law(
 
 /// Everything `run` and `demo` need, validated, before anything moves.
 pub(crate) struct Prepared {
-    pub cfg: LoopConfig,
-    pub feed: Option<FeedSpec>,
-    pub fps: Option<f64>,
-    pub stall_after: Option<u64>,
-    pub actuator: String,
+    pub options: RunOptions,
     pub rerun: RerunArgs,
 }
 
 /// Parses and validates the arguments (files read, configurations checked).
 pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
-    positive("--fps", a.fps)?;
-    positive("--duration-s", a.duration_s)?;
-    positive("--hold-s", a.hold_s)?;
-    positive("--stats-every", a.stats_every)?;
-    positive("--depth-unit", a.depth_unit)?;
+    check_positive("--hold-s", a.hold_s)?;
+    check_positive("--depth-unit", a.depth_unit)?;
     a.rerun.check_available()?;
-    anyhow::ensure!(
-        a.tail_s.is_finite() && a.tail_s >= 0.0,
-        "--tail-s: expected a finite value >= 0, got {}",
-        a.tail_s
-    );
     let detect = super::detect::load_config(a.config.as_deref(), &a.set)?;
     let mut controller = match &a.control {
         Some(p) => {
@@ -274,9 +241,6 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
     if a.hold_s.is_some() {
         controller.cycle.hold_time_s = a.hold_s;
     }
-    controller
-        .validate()
-        .map_err(|e| anyhow::anyhow!("controller configuration: {e}"))?;
     let script = match &a.script {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -288,7 +252,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         }
         None => None,
     };
-    let (width, height) = parse_size(&a.sim_size)?;
+    let (width, height) = parse_size("--sim-size", &a.sim_size).map_err(anyhow::Error::msg)?;
     let sim = SimSpec {
         object: "banana".into(),
         seed: a.seed,
@@ -299,52 +263,29 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         dwell_s: a.sim_dwell_s,
         min_target_px: exograsp_sim::min_target_px(&detect),
     };
-    let feed = match &a.source {
-        Some(s) => Some(match FeedSpec::parse(s, sim)? {
-            FeedSpec::Folder { dir, .. } => FeedSpec::Folder {
-                dir,
-                intrinsics: a.intrinsics.clone(),
-                depth_unit_m: a.depth_unit,
-            },
-            other => other,
-        }),
+    let source = match &a.source {
+        Some(s) => Some(
+            SourceSpec::parse(s, &sim)?.with_folder_options(a.intrinsics.clone(), a.depth_unit),
+        ),
         None => None,
     };
-    if controller.mode == ModeKind::Vision && feed.is_none() {
-        anyhow::bail!(
-            "--mode vision needs --source (e.g. --source sim:approach, --source dir:FRAMES)"
-        );
-    }
-    if feed.is_none() && script.is_none() && a.duration_s.is_none() {
-        anyhow::bail!("without --source, give --script FILE or --duration-s S");
-    }
-    anyhow::ensure!(
-        a.actuator == "sim" || a.actuator.starts_with("serial:") && a.actuator.len() > 7,
-        "--actuator: expected `sim` or `serial:PORT` (e.g. serial:/dev/ttyACM0), got `{}`",
-        a.actuator
-    );
-    if a.fast && a.actuator != "sim" {
-        anyhow::bail!("--actuator {} runs in real time; drop --fast", a.actuator);
-    }
-    let source_label = feed
-        .as_ref()
-        .map_or_else(|| "none".to_string(), FeedSpec::describe);
-    Ok(Prepared {
-        cfg: LoopConfig {
-            controller,
-            detect,
-            tick_hz: a.tick_hz,
-            virtual_time: a.fast,
-            duration_s: a.duration_s,
-            tail_s: a.tail_s,
-            stats_every_s: a.stats_every,
-            script,
-            source_label,
-        },
-        feed,
+    let options = RunOptions {
+        controller,
+        detect,
+        source,
         fps: a.fps,
-        stall_after: a.stall_after_frames,
-        actuator: a.actuator.clone(),
+        stall_after_frames: a.stall_after_frames,
+        actuator: ActuatorSpec::parse(&a.actuator).map_err(anyhow::Error::msg)?,
+        tick_hz: a.tick_hz,
+        virtual_time: a.fast,
+        duration_s: a.duration_s,
+        tail_s: a.tail_s,
+        stats_every_s: a.stats_every,
+        script,
+    };
+    options.validate()?;
+    Ok(Prepared {
+        options,
         rerun: a.rerun.clone(),
     })
 }
@@ -367,34 +308,22 @@ pub(crate) fn execute(
         );
     }
     let mut log = match log_path {
-        Some(path) => Some(runloop::log::EventLog::create(path, overwrite)?),
+        Some(path) => Some(exograsp_runtime::log::EventLog::create(path, overwrite)?),
         None => None,
     };
-    let mut viz = RunViz::open(&p.rerun, overwrite, p.cfg.virtual_time)?;
-    let start = std::time::Instant::now();
-    let inbox: Option<Box<dyn Inbox>> = match &p.feed {
-        Some(f) if p.cfg.virtual_time => {
-            Some(Box::new(VirtualInbox::new(f, p.fps, p.stall_after)?))
-        }
-        Some(f) => Some(Box::new(ThreadInbox::spawn(
-            f.clone(),
-            p.fps,
-            p.stall_after,
-            start,
-        )?)),
-        None => None,
-    };
-    let mut actuator: Box<dyn Actuator> = match p.actuator.strip_prefix("serial:") {
-        Some(port) => Box::new(SerialActuator::open(port)?),
-        None => Box::new(SimActuator::new(GloveSimConfig::default())),
-    };
+    let mut viz = RunViz::open(&p.rerun, overwrite, p.options.virtual_time)?;
+    let inbox = p.options.open_inbox(std::time::Instant::now())?;
+    let mut actuator = p.options.actuator.open()?;
     let mut sinks = Sinks {
         log: log.as_mut(),
         timeline,
         stats,
-        viz: viz.as_mut().map(|v| v as &mut dyn runloop::viz::Visualiser),
+        viz: viz
+            .as_mut()
+            .map(|v| v as &mut dyn exograsp_runtime::visualise::Visualiser),
     };
-    let mut outcome = runloop::run_loop(&p.cfg, inbox, actuator.as_mut(), &mut sinks, requests)?;
+    let mut outcome =
+        RunLoop::new(&p.options, inbox, actuator.as_mut(), &mut sinks)?.run(requests)?;
     outcome.viz = viz.map(|v| v.finish().map_err(|e| format!("{e:#}")));
     Ok(outcome)
 }

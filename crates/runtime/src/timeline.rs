@@ -4,7 +4,7 @@
 use exograsp_control::{Event, EventKind, Phase, Reason, SupervisorState};
 use exograsp_core::Detection;
 
-use super::source::FrameTruth;
+use crate::source::FrameTruth;
 
 /// Measurements of the step an event happened in.
 #[derive(Debug, Clone, Default)]

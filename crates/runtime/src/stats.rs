@@ -4,7 +4,7 @@
 use exograsp_core::scene::StageTimes;
 use serde::Serialize;
 
-use super::inbox::InboxStats;
+use crate::inbox::InboxStats;
 
 /// Nearest-rank percentile `p` (0..=1) of unsorted values; `None` if empty.
 pub fn percentile(values: &[f64], p: f64) -> Option<f64> {

@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use exograsp_io::source::StreamStats;
 
-use super::source::{FeedFrame, FeedSpec, FrameFeed};
+use crate::source::{Feed, FeedFrame, SourceSpec};
 
 /// A frame handed to the loop.
 #[derive(Debug)]
@@ -69,7 +69,7 @@ pub trait Inbox {
 
 /// Simulated-time delivery (single thread, deterministic).
 pub struct VirtualInbox {
-    feed: Box<dyn FrameFeed>,
+    feed: Feed,
     next: Option<FeedFrame>,
     ended: Option<Result<(), String>>,
     stall_after: Option<u64>,
@@ -80,15 +80,15 @@ pub struct VirtualInbox {
 impl VirtualInbox {
     /// Opens the feed.
     pub fn new(
-        spec: &FeedSpec,
+        spec: &SourceSpec,
         fps: Option<f64>,
         stall_after: Option<u64>,
     ) -> anyhow::Result<Self> {
-        Ok(Self::with_feed(spec.open(fps)?, stall_after))
+        Ok(Self::with_feed(spec.open_feed(fps)?, stall_after))
     }
 
     /// Delivers from an opened feed.
-    pub fn with_feed(feed: Box<dyn FrameFeed>, stall_after: Option<u64>) -> Self {
+    pub fn with_feed(feed: Feed, stall_after: Option<u64>) -> Self {
         Self {
             feed,
             next: None,
@@ -191,7 +191,7 @@ impl ThreadInbox {
     /// Opens the feed in a producer thread (errors opening it are returned here) and starts
     /// playback: frame n is put into the mailbox at `start + due_s(n)`.
     pub fn spawn(
-        spec: FeedSpec,
+        spec: SourceSpec,
         fps: Option<f64>,
         stall_after: Option<u64>,
         start: Instant,
@@ -206,7 +206,7 @@ impl ThreadInbox {
         let thread = std::thread::Builder::new()
             .name("exograsp-frames".into())
             .spawn(move || {
-                let mut feed = match spec.open(fps) {
+                let mut feed = match spec.open_feed(fps) {
                     Ok(f) => {
                         let _ = opened_tx.send(Ok(()));
                         f
@@ -216,7 +216,7 @@ impl ThreadInbox {
                         return;
                     }
                 };
-                produce(&sh, feed.as_mut(), stall_after, start);
+                produce(&sh, &mut feed, stall_after, start);
             })?;
         match opened_rx.recv() {
             Ok(Ok(())) => {}
@@ -236,7 +236,7 @@ impl ThreadInbox {
     }
 }
 
-fn produce(sh: &Shared, feed: &mut dyn FrameFeed, stall_after: Option<u64>, start: Instant) {
+fn produce(sh: &Shared, feed: &mut Feed, stall_after: Option<u64>, start: Instant) {
     loop {
         if sh.stop.load(Ordering::SeqCst) {
             return;
@@ -348,7 +348,7 @@ impl Drop for ThreadInbox {
 #[cfg(test)]
 mod tests {
     use exograsp_core::{DepthImage, Intrinsics};
-    use exograsp_io::source::{Frame, SourceError};
+    use exograsp_io::source::{DepthSource, Frame, SourceError};
 
     use super::*;
 
@@ -357,8 +357,8 @@ mod tests {
         sent: u64,
     }
 
-    impl FrameFeed for FakeCamera {
-        fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
+    impl DepthSource for FakeCamera {
+        fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
             if self.sent == 3 {
                 return Ok(None);
             }
@@ -377,11 +377,7 @@ mod tests {
                 timestamp_s: self.sent as f64 / 10.0,
                 origin: "fake".into(),
             };
-            Ok(Some(FeedFrame {
-                frame,
-                due_s: (self.sent - 1) as f64 / 10.0,
-                truth: None,
-            }))
+            Ok(Some(frame))
         }
 
         fn stream_stats(&self) -> Option<StreamStats> {
@@ -395,7 +391,10 @@ mod tests {
 
     #[test]
     fn the_cameras_counters_reach_the_delivery_stats() {
-        let mut inbox = VirtualInbox::with_feed(Box::new(FakeCamera { sent: 0 }), None);
+        let mut inbox = VirtualInbox::with_feed(
+            Feed::new(Box::new(FakeCamera { sent: 0 }), Some(10.0)),
+            None,
+        );
         let mut frames = 0;
         for step in 0..5 {
             let poll = inbox.poll(step as f64 / 10.0);
@@ -411,15 +410,18 @@ mod tests {
     /// The same frames from a feed without counters (files, recordings, the simulator).
     struct Plain(FakeCamera);
 
-    impl FrameFeed for Plain {
-        fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
+    impl DepthSource for Plain {
+        fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
             self.0.next_frame()
         }
     }
 
     #[test]
     fn feeds_without_counters_report_none() {
-        let mut inbox = VirtualInbox::with_feed(Box::new(Plain(FakeCamera { sent: 0 })), None);
+        let mut inbox = VirtualInbox::with_feed(
+            Feed::new(Box::new(Plain(FakeCamera { sent: 0 })), Some(10.0)),
+            None,
+        );
         for step in 0..5 {
             inbox.poll(step as f64 / 10.0);
         }

@@ -56,6 +56,49 @@ pub trait Actuator {
     fn release(&mut self, now_s: f64) -> anyhow::Result<Released>;
 }
 
+/// Which actuator a run drives (`--actuator`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ActuatorSpec {
+    /// The simulated glove.
+    Sim(GloveSimConfig),
+    /// The glove's microcontroller on this serial port (e.g. the pty of `exograsp virtual-mcu`).
+    Serial(String),
+}
+
+impl ActuatorSpec {
+    /// Parses `sim` or `serial:PORT`.
+    pub fn parse(spec: &str) -> Result<ActuatorSpec, String> {
+        match spec.strip_prefix("serial:") {
+            Some(port) if !port.is_empty() => Ok(ActuatorSpec::Serial(port.to_string())),
+            _ if spec == "sim" => Ok(ActuatorSpec::Sim(GloveSimConfig::default())),
+            _ => Err(format!(
+                "--actuator: expected `sim` or `serial:PORT` (e.g. serial:/dev/ttyACM0), got `{spec}`"
+            )),
+        }
+    }
+
+    /// Whether the actuator runs in real time only (no simulated time).
+    pub fn needs_real_time(&self) -> bool {
+        matches!(self, ActuatorSpec::Serial(_))
+    }
+
+    /// As given on the command line.
+    pub fn describe(&self) -> String {
+        match self {
+            ActuatorSpec::Sim(_) => "sim".into(),
+            ActuatorSpec::Serial(p) => format!("serial:{p}"),
+        }
+    }
+
+    /// Opens the actuator (for the serial link: the handshake, then arming the board).
+    pub fn open(&self) -> anyhow::Result<Box<dyn Actuator>> {
+        Ok(match self {
+            ActuatorSpec::Sim(cfg) => Box::new(SimActuator::new(cfg.clone())),
+            ActuatorSpec::Serial(port) => Box::new(SerialActuator::open(port)?),
+        })
+    }
+}
+
 /// The simulated glove ([`GloveSim`]), advanced to each step's time.
 pub struct SimActuator {
     glove: GloveSim,

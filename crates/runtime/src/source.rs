@@ -1,0 +1,571 @@
+//! Depth sources, one `--source` grammar for every command (`detect`, `record`, `run`, `demo`):
+//!
+//! | spec | source |
+//! |---|---|
+//! | `dir:PATH` or a plain directory `PATH` | a frame folder (`exograsp_io::folder`) |
+//! | `bag:FILE` | a RealSense recording, `.bag` or `.db3` (pure Rust) |
+//! | `realsense[:SERIAL][?OPTIONS]`, `realsense-bag:FILE` | librealsense (feature `realsense`) |
+//! | `sim:approach[:OBJECT][?KEY=VALUE&…]` | an approach sequence rendered live by `exograsp-sim` |
+//!
+//! The simulator's keys: `seed`, `frames`, `fps`, `size` (`WIDTHxHEIGHT`), `dwell_s`; what is not
+//! given comes from the caller's [`SimSpec`] defaults (for `run`, its `--seed`, `--sim-frames`,
+//! `--fps`, `--sim-size`, `--sim-dwell-s` flags).
+//!
+//! Every source is an [`exograsp_io::source::DepthSource`]; the simulator's ground truth is a
+//! side channel ([`SimSource::last_truth`]). The run loop reads sources through a [`Feed`], which
+//! adds the playback schedule (when each frame is due) and carries the truth with the frame.
+
+use std::path::PathBuf;
+
+use exograsp_io::folder::{FolderOptions, FolderSource};
+use exograsp_io::source::{DepthSource, Frame, SourceError, StreamStats};
+use exograsp_sim::catalogue::{object_by_name, object_set};
+use exograsp_sim::{
+    d415_intrinsics, ApproachConfig, ApproachSequence, ApproachSpec, SceneConfig, SensorModel,
+};
+
+/// Default playback rate of frame folders and of the simulator, Hz (the paper's camera rate).
+pub const DEFAULT_FOLDER_FPS: f64 = 10.0;
+
+/// What the simulator knows about a frame (none for recorded data).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FrameTruth {
+    /// Name of the ground-truth eq. 14 target (nearest eligible visible centroid), if any.
+    pub target_name: Option<String>,
+    /// z of the ground-truth target's visible centroid, mm (what eq. 15 gates).
+    pub target_z_mm: Option<f64>,
+    /// The approached object.
+    pub approached_name: String,
+    /// Camera → approached object's centre, mm.
+    pub approached_distance_mm: f64,
+}
+
+/// A frame of a [`Feed`] and when it is due.
+#[derive(Debug, Clone)]
+pub struct FeedFrame {
+    /// The frame.
+    pub frame: Frame,
+    /// Due time on the playback schedule, s from the start of the stream.
+    pub due_s: f64,
+    /// Ground truth (simulator only).
+    pub truth: Option<FrameTruth>,
+}
+
+/// A live-rendered approach sequence (`sim:approach[:OBJECT][?…]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSpec {
+    /// The approached object (catalogue name).
+    pub object: String,
+    /// Seed of the scene, trajectory and sensor noise.
+    pub seed: u64,
+    /// Frames of the approach.
+    pub frames: usize,
+    /// Frame rate, Hz.
+    pub fps: f64,
+    /// Image size, px.
+    pub width: u32,
+    /// Image size, px.
+    pub height: u32,
+    /// After the approach the camera stays at the last pose for this long, s (the user holds
+    /// the object); frames keep coming at `fps`.
+    pub dwell_s: f64,
+    /// Fewest visible pixels for an object to be the ground truth's target: the detector's
+    /// `target.min_cluster_points` × `cloud.decimation`² (`exograsp_sim::min_target_px` of the
+    /// run's own detector configuration).
+    pub min_target_px: usize,
+}
+
+impl Default for SimSpec {
+    fn default() -> Self {
+        Self {
+            object: "banana".into(),
+            seed: 0,
+            frames: 100,
+            fps: DEFAULT_FOLDER_FPS,
+            width: 640,
+            height: 480,
+            dwell_s: 0.0,
+            min_target_px: exograsp_sim::DEFAULT_MIN_VISIBLE_PX,
+        }
+    }
+}
+
+/// Parses `WIDTHxHEIGHT`, e.g. `640x480`; `what` names the flag or key in the error.
+pub fn parse_size(what: &str, s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("{what}: expected WIDTHxHEIGHT, e.g. 640x480, got `{s}`");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok((
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    ))
+}
+
+/// A source as given on the command line; opened where it is read (a producer thread for live
+/// playback), since camera handles need not be `Send`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SourceSpec {
+    /// A frame folder.
+    Folder {
+        /// The directory.
+        dir: PathBuf,
+        /// Intrinsics file for every frame.
+        intrinsics: Option<PathBuf>,
+        /// Depth unit override, m.
+        depth_unit_m: Option<f64>,
+    },
+    /// A RealSense recording (`bag:FILE`), a live camera or librealsense playback: the spec as
+    /// `exograsp_recording::open_source` reads it.
+    Recording(String),
+    /// Live-rendered approach frames.
+    Sim(SimSpec),
+}
+
+fn spec_error(spec: &str, message: String) -> SourceError {
+    SourceError {
+        origin: format!("--source {spec}"),
+        message,
+        recoverable: false,
+    }
+}
+
+const GRAMMAR: &str = "expected a frame folder (`dir:PATH` or PATH), `bag:FILE`, \
+     `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]`, \
+     `realsense[:SERIAL][?OPTIONS]` or `realsense-bag:FILE`";
+
+impl SourceSpec {
+    /// Parses a `--source` spec (see the module documentation); `sim` gives the simulator's
+    /// defaults. A folder must exist; recordings and cameras are checked when opened.
+    pub fn parse(spec: &str, sim: &SimSpec) -> Result<SourceSpec, SourceError> {
+        if let Some(rest) = spec.strip_prefix("sim:") {
+            return parse_sim(spec, rest, sim).map(SourceSpec::Sim);
+        }
+        if let Some(file) = spec.strip_prefix("bag:") {
+            if file.is_empty() {
+                return Err(spec_error(
+                    spec,
+                    "`bag:` needs a file, e.g. bag:recording.bag".into(),
+                ));
+            }
+            return Ok(SourceSpec::Recording(spec.to_string()));
+        }
+        // Live cameras and librealsense playback: `open_source` parses the rest (and says so
+        // when the binary was built without the `realsense` feature).
+        if spec == "realsense"
+            || spec.starts_with("realsense:")
+            || spec.starts_with("realsense?")
+            || spec.starts_with("realsense-bag:")
+        {
+            return Ok(SourceSpec::Recording(spec.to_string()));
+        }
+        let dir = spec.strip_prefix("dir:").unwrap_or(spec);
+        if dir.is_empty() {
+            return Err(spec_error(
+                spec,
+                "`dir:` needs a directory, e.g. dir:frames/".into(),
+            ));
+        }
+        let path = PathBuf::from(dir);
+        if !path.is_dir() {
+            return Err(spec_error(spec, format!("not a directory; {GRAMMAR}")));
+        }
+        Ok(SourceSpec::Folder {
+            dir: path,
+            intrinsics: None,
+            depth_unit_m: None,
+        })
+    }
+
+    /// For a frame folder: the intrinsics file and depth unit to use for every frame.
+    pub fn with_folder_options(
+        self,
+        intrinsics: Option<PathBuf>,
+        depth_unit_m: Option<f64>,
+    ) -> SourceSpec {
+        match self {
+            SourceSpec::Folder { dir, .. } => SourceSpec::Folder {
+                dir,
+                intrinsics,
+                depth_unit_m,
+            },
+            other => other,
+        }
+    }
+
+    /// Opens the source as a plain [`DepthSource`] (for `detect` and `record`); `fps` is a
+    /// frame folder's nominal rate.
+    pub fn open(&self, fps: Option<f64>) -> Result<Box<dyn DepthSource>, SourceError> {
+        Ok(match self {
+            SourceSpec::Folder {
+                dir,
+                intrinsics,
+                depth_unit_m,
+            } => {
+                let src = FolderSource::open(
+                    dir,
+                    FolderOptions {
+                        intrinsics: intrinsics.clone(),
+                        depth_unit_m: *depth_unit_m,
+                        fps: Some(fps.unwrap_or(DEFAULT_FOLDER_FPS)),
+                    },
+                )
+                .map_err(|e| SourceError {
+                    origin: dir.display().to_string(),
+                    message: e.to_string(),
+                    recoverable: false,
+                })?;
+                Box::new(src)
+            }
+            SourceSpec::Recording(spec) => exograsp_recording::open_source(spec)?,
+            SourceSpec::Sim(s) => Box::new(SimSource::new(s)?),
+        })
+    }
+
+    /// Opens the source for the run loop: `fps` overrides the source's own timestamps (frame n
+    /// is due at n/fps); frame folders default to [`DEFAULT_FOLDER_FPS`].
+    pub fn open_feed(&self, fps: Option<f64>) -> Result<Feed, SourceError> {
+        let inner = match self {
+            SourceSpec::Sim(s) => FeedInner::Sim(Box::new(SimSource::new(s)?)),
+            other => FeedInner::Plain(other.open(fps)?),
+        };
+        let fps = match self {
+            SourceSpec::Folder { .. } => Some(fps.unwrap_or(DEFAULT_FOLDER_FPS)),
+            SourceSpec::Sim(s) => Some(s.fps),
+            SourceSpec::Recording(_) => fps,
+        };
+        Ok(Feed {
+            inner,
+            fps,
+            index: 0,
+            first_ts: None,
+        })
+    }
+
+    /// Whether the source is the simulator.
+    pub fn is_sim(&self) -> bool {
+        matches!(self, SourceSpec::Sim(_))
+    }
+
+    /// A short description for messages and the log.
+    pub fn describe(&self) -> String {
+        match self {
+            SourceSpec::Folder { dir, .. } => format!("dir:{}", dir.display()),
+            SourceSpec::Recording(s) => s.clone(),
+            SourceSpec::Sim(s) => format!(
+                "sim:approach:{} (seed {}, {} frames + {} s dwell at {} fps, {}x{})",
+                s.object, s.seed, s.frames, s.dwell_s, s.fps, s.width, s.height
+            ),
+        }
+    }
+}
+
+/// Parses and opens a `--source` spec as a plain [`DepthSource`] (for `detect` and `record`),
+/// with the simulator's defaults.
+pub fn open(spec: &str, sim: &SimSpec) -> Result<Box<dyn DepthSource>, SourceError> {
+    SourceSpec::parse(spec, sim)?.open(None)
+}
+
+fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, SourceError> {
+    let (path, query) = rest.split_once('?').unwrap_or((rest, ""));
+    let (kind, object) = path.split_once(':').unwrap_or((path, ""));
+    if kind != "approach" {
+        return Err(spec_error(
+            spec,
+            format!(
+                "unknown simulator source `{kind}`; expected \
+                 `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]`"
+            ),
+        ));
+    }
+    let mut s = defaults.clone();
+    if !object.is_empty() {
+        s.object = object.to_string();
+    }
+    object_by_name(&s.object).map_err(|e| spec_error(spec, e.to_string()))?;
+    for pair in query.split('&').filter(|p| !p.is_empty()) {
+        let (key, value) = pair
+            .split_once('=')
+            .ok_or_else(|| spec_error(spec, format!("`{pair}`: expected KEY=VALUE after `?`")))?;
+        let bad = |what: &str| spec_error(spec, format!("{key}: expected {what}, got `{value}`"));
+        match key {
+            "seed" => s.seed = value.parse().map_err(|_| bad("an integer >= 0"))?,
+            "frames" => {
+                s.frames = value
+                    .parse()
+                    .ok()
+                    .filter(|&n| n >= 2)
+                    .ok_or_else(|| bad("a number of frames >= 2"))?
+            }
+            "fps" => {
+                s.fps = value
+                    .parse()
+                    .ok()
+                    .filter(|f: &f64| f.is_finite() && *f > 0.0)
+                    .ok_or_else(|| bad("a frame rate > 0"))?
+            }
+            "size" => {
+                (s.width, s.height) = parse_size("size", value).map_err(|e| spec_error(spec, e))?
+            }
+            "dwell_s" => {
+                s.dwell_s = value
+                    .parse()
+                    .ok()
+                    .filter(|f: &f64| f.is_finite() && *f >= 0.0)
+                    .ok_or_else(|| bad("a number of seconds >= 0"))?
+            }
+            _ => {
+                return Err(spec_error(
+                    spec,
+                    format!("unknown key `{key}`; expected seed, frames, fps, size or dwell_s"),
+                ))
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// An approach sequence rendered frame by frame as a [`DepthSource`]; the ground truth of the
+/// last frame returned is [`SimSource::last_truth`].
+pub struct SimSource {
+    spec: ApproachSpec,
+    seq: ApproachSequence,
+    next: usize,
+    fps: f64,
+    name: String,
+    truth: Option<FrameTruth>,
+}
+
+impl SimSource {
+    /// Draws the scene and trajectory of `s` (nothing is rendered yet).
+    pub fn new(s: &SimSpec) -> Result<Self, SourceError> {
+        let fail = |message: String| SourceError {
+            origin: format!("sim:approach:{}", s.object),
+            message,
+            recoverable: false,
+        };
+        let object = object_by_name(&s.object).map_err(|e| fail(e.to_string()))?;
+        let pool = object_set("all").map_err(|e| fail(e.to_string()))?;
+        let approach = ApproachConfig {
+            frames: s.frames,
+            fps: s.fps,
+            ..ApproachConfig::default()
+        };
+        approach
+            .validate()
+            .map_err(|e| fail(format!("simulated approach (frames, fps): {e}")))?;
+        if !(s.dwell_s.is_finite() && s.dwell_s >= 0.0) {
+            return Err(fail(format!(
+                "dwell: expected a finite number of seconds >= 0, got {}",
+                s.dwell_s
+            )));
+        }
+        let spec = ApproachSpec {
+            scene: SceneConfig {
+                pool,
+                min_objects: 1,
+                ..SceneConfig::default()
+            },
+            approach,
+            sensor: SensorModel::d415(),
+            intrinsics: d415_intrinsics(s.width, s.height)
+                .map_err(|e| fail(format!("size: {e}")))?,
+            min_visible_px: s.min_target_px,
+            seed: s.seed,
+            approached: vec![object],
+        };
+        let mut seq = spec.sequence(0).map_err(|e| fail(e.to_string()))?;
+        // Dwell: the camera stays at the final pose (the user holds the object).
+        let dwell = (s.dwell_s * s.fps).round() as usize;
+        if let (Some(&pose), Some(&t_last)) = (seq.poses.last(), seq.times_s.last()) {
+            for k in 1..=dwell {
+                seq.poses.push(pose);
+                seq.times_s.push(t_last + k as f64 / s.fps);
+            }
+        }
+        Ok(Self {
+            name: spec.sequence_name(0),
+            spec,
+            seq,
+            next: 0,
+            fps: s.fps,
+            truth: None,
+        })
+    }
+
+    /// Ground truth of the frame the last [`DepthSource::next_frame`] returned.
+    pub fn last_truth(&self) -> Option<&FrameTruth> {
+        self.truth.as_ref()
+    }
+}
+
+impl DepthSource for SimSource {
+    fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
+        let i = self.next;
+        self.truth = None;
+        if i >= self.seq.poses.len() {
+            return Ok(None);
+        }
+        self.next += 1;
+        let origin = format!("sim:{}#{i}", self.name);
+        let f = self.spec.frame(0, &self.seq, i).map_err(|e| SourceError {
+            origin: origin.clone(),
+            message: e.to_string(),
+            recoverable: false,
+        })?;
+        self.truth = f.truth.sequence.as_ref().map(|s| FrameTruth {
+            target_name: f.truth.target.as_ref().map(|t| t.name.clone()),
+            target_z_mm: f.truth.target.as_ref().map(|t| t.z_mm),
+            approached_name: s.approached_name.clone(),
+            approached_distance_mm: s.camera_to_object_mm,
+        });
+        Ok(Some(Frame {
+            depth: f.depth,
+            intrinsics: self.spec.intrinsics,
+            frame_number: i as u64,
+            timestamp_s: i as f64 / self.fps,
+            origin,
+        }))
+    }
+
+    fn nominal_fps(&self) -> Option<f64> {
+        Some(self.fps)
+    }
+}
+
+enum FeedInner {
+    Plain(Box<dyn DepthSource>),
+    Sim(Box<SimSource>),
+}
+
+/// A source with its playback schedule: frame n is due at n/fps, or at its own timestamp
+/// relative to the first frame; simulated frames carry their ground truth.
+pub struct Feed {
+    inner: FeedInner,
+    fps: Option<f64>,
+    index: u64,
+    first_ts: Option<f64>,
+}
+
+impl Feed {
+    /// Any [`DepthSource`] on its own timestamps (`fps: None`) or at a fixed rate.
+    pub fn new(source: Box<dyn DepthSource>, fps: Option<f64>) -> Self {
+        Self {
+            inner: FeedInner::Plain(source),
+            fps,
+            index: 0,
+            first_ts: None,
+        }
+    }
+
+    /// The next frame, `Ok(None)` at the end; a recoverable error skips one frame.
+    pub fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
+        let n = self.index;
+        self.index += 1;
+        let (frame, truth) = match &mut self.inner {
+            FeedInner::Plain(s) => (s.next_frame()?, None),
+            FeedInner::Sim(s) => {
+                let f = s.next_frame()?;
+                (f, s.last_truth().cloned())
+            }
+        };
+        let Some(frame) = frame else {
+            return Ok(None);
+        };
+        let due_s = match self.fps {
+            Some(fps) => n as f64 / fps,
+            None => {
+                let t0 = *self.first_ts.get_or_insert(frame.timestamp_s);
+                (frame.timestamp_s - t0).max(0.0)
+            }
+        };
+        Ok(Some(FeedFrame {
+            frame,
+            due_s,
+            truth,
+        }))
+    }
+
+    /// The live stream's counters so far, if the source is a live camera.
+    pub fn stream_stats(&self) -> Option<StreamStats> {
+        match &self.inner {
+            FeedInner::Plain(s) => s.stream_stats(),
+            FeedInner::Sim(s) => s.stream_stats(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_grammar_parses_every_kind() {
+        let d = SimSpec::default();
+        assert_eq!(
+            SourceSpec::parse("bag:x.bag", &d).unwrap(),
+            SourceSpec::Recording("bag:x.bag".into())
+        );
+        assert_eq!(
+            SourceSpec::parse("realsense:123?fps=30", &d).unwrap(),
+            SourceSpec::Recording("realsense:123?fps=30".into())
+        );
+        let dir = std::env::temp_dir();
+        assert!(matches!(
+            SourceSpec::parse(&format!("dir:{}", dir.display()), &d).unwrap(),
+            SourceSpec::Folder { .. }
+        ));
+        let SourceSpec::Sim(s) = SourceSpec::parse(
+            "sim:approach:cup?seed=7&frames=20&fps=30&size=320x240&dwell_s=1.5",
+            &d,
+        )
+        .unwrap() else {
+            panic!("not a sim spec")
+        };
+        assert_eq!(
+            (s.object.as_str(), s.seed, s.frames, s.fps),
+            ("cup", 7, 20, 30.0)
+        );
+        assert_eq!((s.width, s.height, s.dwell_s), (320, 240, 1.5));
+        // Defaults come from the caller.
+        let SourceSpec::Sim(s) = SourceSpec::parse("sim:approach", &d).unwrap() else {
+            panic!("not a sim spec")
+        };
+        assert_eq!(s, d);
+    }
+
+    #[test]
+    fn bad_specs_name_what_is_wrong() {
+        let d = SimSpec::default();
+        let msg = |s: &str| SourceSpec::parse(s, &d).unwrap_err().to_string();
+        assert!(msg("bag:").contains("needs a file"));
+        assert!(msg("sim:scene").contains("unknown simulator source `scene`"));
+        assert!(msg("sim:approach:teapot").contains("teapot"));
+        assert!(msg("sim:approach?seed=x").contains("seed: expected an integer"));
+        assert!(msg("sim:approach?frames=1").contains("frames >= 2"));
+        assert!(msg("sim:approach?size=640").contains("WIDTHxHEIGHT"));
+        assert!(msg("sim:approach?colour=red").contains("unknown key `colour`"));
+        assert!(msg("sim:approach?seed").contains("expected KEY=VALUE"));
+        assert!(msg("/no/such/dir").contains("not a directory"));
+    }
+
+    #[test]
+    fn the_simulator_is_a_depth_source_with_truth_on_the_side() {
+        let spec = SimSpec {
+            frames: 3,
+            width: 160,
+            height: 120,
+            ..SimSpec::default()
+        };
+        let mut src = SimSource::new(&spec).unwrap();
+        assert!(src.last_truth().is_none());
+        let f = src.next_frame().unwrap().unwrap();
+        assert_eq!((f.depth.width, f.depth.height), (160, 120));
+        assert_eq!(src.last_truth().unwrap().approached_name, "banana");
+        let mut feed = SourceSpec::Sim(spec).open_feed(None).unwrap();
+        let mut due = Vec::new();
+        while let Some(f) = feed.next_frame().unwrap() {
+            assert!(f.truth.is_some());
+            due.push(f.due_s);
+        }
+        assert_eq!(due, vec![0.0, 0.1, 0.2]);
+    }
+}

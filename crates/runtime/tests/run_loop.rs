@@ -1,0 +1,89 @@
+//! The run loop as a library: a closed-loop grasp on a simulated approach, built from typed
+//! options, without the CLI.
+
+use exograsp_control::{ControllerConfig, ModeKind};
+use exograsp_runtime::source::{SimSpec, SourceSpec};
+use exograsp_runtime::{run, EndReason, Outcome, Requests, RunOptions, Sinks};
+
+/// The demo's settings: banana, seed 6, 320×240 at decimation 3, 5 s dwell, 2 s hold.
+fn demo_options() -> RunOptions {
+    let mut detect = exograsp_core::DetectConfig::default();
+    detect.cloud.decimation = 3;
+    let mut controller = ControllerConfig {
+        start_armed: true,
+        ..ControllerConfig::default()
+    };
+    controller.cycle.hold_time_s = Some(2.0);
+    RunOptions {
+        source: Some(SourceSpec::Sim(SimSpec {
+            seed: 6,
+            width: 320,
+            height: 240,
+            dwell_s: 5.0,
+            min_target_px: exograsp_sim::min_target_px(&detect),
+            ..SimSpec::default()
+        })),
+        controller,
+        detect,
+        virtual_time: true,
+        tail_s: 0.0,
+        ..RunOptions::default()
+    }
+}
+
+/// Runs `options` to the end; the outcome (or the error) and the timeline lines.
+fn run_collecting(options: &RunOptions) -> (anyhow::Result<Outcome>, Vec<String>) {
+    let mut lines = Vec::new();
+    let mut timeline = |l: &str| lines.push(l.to_string());
+    let mut stats = |_: &str| {};
+    let mut sinks = Sinks {
+        log: None,
+        timeline: &mut timeline,
+        stats: &mut stats,
+        viz: None,
+    };
+    let outcome = run(options, &mut sinks, &Requests::default());
+    (outcome, lines)
+}
+
+#[test]
+fn a_simulated_approach_is_grasped_held_and_released() {
+    let (outcome, lines) = run_collecting(&demo_options());
+    let outcome = outcome.unwrap();
+    assert_eq!(outcome.end, EndReason::EndOfStream);
+    assert_eq!(outcome.closes, 1);
+    assert!(!outcome.faulted);
+    assert!(outcome.released.as_ref().unwrap().open);
+    assert_eq!(outcome.summary.frames_processed, 150);
+    let text = lines.join("\n");
+    for step in [
+        "target locked",
+        "closing: delay 3.0 s elapsed",
+        "holding",
+        "release",
+    ] {
+        assert!(text.contains(step), "no `{step}` in\n{text}");
+    }
+}
+
+#[test]
+fn the_same_options_give_the_same_timeline() {
+    let options = demo_options();
+    assert_eq!(run_collecting(&options).1, run_collecting(&options).1);
+}
+
+#[test]
+fn bad_options_are_refused_before_anything_moves() {
+    let (e, lines) = run_collecting(&RunOptions::default());
+    let e = e.unwrap_err().to_string();
+    assert!(e.contains("--mode vision needs --source"), "{e}");
+    assert!(lines.is_empty());
+    let mut force = RunOptions::default();
+    force.controller.mode = ModeKind::Force;
+    force.tick_hz = 0.0;
+    force.duration_s = Some(1.0);
+    let (e, lines) = run_collecting(&force);
+    let e = e.unwrap_err().to_string();
+    assert!(e.contains("--tick-hz"), "{e}");
+    assert!(lines.is_empty());
+}

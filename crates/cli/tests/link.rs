@@ -375,3 +375,57 @@ fn release_button_on_stdin_overrides_a_close() {
         _ => None,
     });
 }
+
+/// The board dies mid-close: the host cannot confirm the release, so the run escalates — an
+/// ALARM on stderr, an `alarm` record, `end.faulted`, and its own exit status (4), not the
+/// usage-error status.
+#[test]
+fn a_board_that_dies_mid_close_escalates_with_exit_4() {
+    let mut mcu = spawn_mcu(&[]);
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("grasp.csv");
+    std::fs::write(&script, "0.2,grasp_button,1\n0.4,grasp_button,0\n").unwrap();
+    let log = dir.path().join("run.jsonl");
+    let run = Command::new(EXE)
+        .args(["run", "--mode", "button", "--actuator"])
+        .arg(format!("serial:{}", mcu.path))
+        .args(["--duration-s", "20", "--quiet", "--script"])
+        .arg(&script)
+        .arg("--log")
+        .arg(&log)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the board is closing, then kill it.
+    let t0 = Instant::now();
+    loop {
+        let (_, e) = mcu
+            .events
+            .recv_timeout(Duration::from_secs(5))
+            .expect("board events");
+        if e["servo_command"].as_u64().is_some_and(|c| c > 90) {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(10), "never closed");
+    }
+    let _ = mcu.child.kill();
+    let _ = mcu.child.wait();
+    let out = run.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{err}");
+    assert!(err.contains("ALARM"), "{err}");
+    let records: Vec<serde_json::Value> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let of = |t: &str| records.iter().filter(|r| r["type"] == t).count();
+    assert_eq!(of("alarm"), 1, "{records:?}");
+    let end = records
+        .iter()
+        .find(|r| r["type"] == "end")
+        .expect("an end record");
+    assert_eq!(end["faulted"], true);
+}

@@ -498,44 +498,59 @@ fn stop_request_on_stdin_releases_and_flushes() {
     assert_released(&log);
 }
 
+/// SIGINT, SIGTERM and SIGHUP mid-grasp: the glove is released, the log gets its `shutdown`,
+/// `released` and `end` records, and the exit status says a signal ended the run (130).
 #[test]
-fn ctrl_c_releases_and_flushes() {
+fn signals_release_flush_and_exit_130() {
     let dir = tempfile::tempdir().unwrap();
     let script = write(
         dir.path(),
         "b.csv",
         "0.1,grasp_button,1\n0.3,grasp_button,0\n",
     );
-    let log = dir.path().join("sigint.jsonl");
-    let child = Command::new(exe())
-        .args([
-            "run",
-            "--mode",
-            "button",
-            "--script",
-            script.to_str().unwrap(),
-            "--duration-s",
-            "60",
-            "--log",
-            log.to_str().unwrap(),
-        ])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
-    let log = read_log(&log);
-    assert_eq!(of_type(&log, "shutdown")[0]["reason"], "stopped");
-    assert!(mode_events(&log).iter().any(|m| m.1 == "closing"));
-    assert_released(&log);
+    for signal in ["INT", "TERM", "HUP"] {
+        let log = dir.path().join(format!("sig{signal}.jsonl"));
+        let child = Command::new(exe())
+            .args([
+                "run",
+                "--mode",
+                "button",
+                "--script",
+                script.to_str().unwrap(),
+                "--duration-s",
+                "60",
+                "--log",
+                log.to_str().unwrap(),
+            ])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(1500));
+        let kill = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "SIG{signal}: {}",
+            stderr(&out)
+        );
+        assert!(
+            stderr(&out).contains("stopped by a signal"),
+            "{}",
+            stderr(&out)
+        );
+        let log = read_log(&log);
+        assert_eq!(of_type(&log, "shutdown")[0]["reason"], "signal");
+        assert!(mode_events(&log).iter().any(|m| m.1 == "closing"));
+        assert_released(&log);
+        assert_eq!(of_type(&log, "end").len(), 1, "SIG{signal}");
+    }
 }
 
 #[test]

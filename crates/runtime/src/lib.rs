@@ -194,6 +194,51 @@ pub struct Requests {
     pub release: AtomicBool,
     /// Arm / re-arm.
     pub arm: AtomicBool,
+    /// A termination signal (SIGINT, SIGTERM, SIGHUP) asks the run to end: released state, log
+    /// flushed, [`EndReason::Signal`].
+    pub signal: AtomicBool,
+}
+
+/// The exit status of a run, the same for every command that runs the loop (`run`, `demo`):
+///
+/// | code | meaning |
+/// |---|---|
+/// | 0 | the run ended normally (end of stream or script, `--duration-s`, `q` on stdin) |
+/// | 1 | the run ended normally but frames could not be read or processed (see the log) |
+/// | 2 | a usage or configuration error, or an error that ended the run (glove released first) |
+/// | 3 | the safety supervisor faulted during the run (its reaction was applied) |
+/// | 4 | the actuator failed: the release at the end was not confirmed (ALARM on stderr) |
+/// | 130 | stopped by a signal (SIGINT, SIGTERM, SIGHUP); the glove was released first |
+///
+/// When several apply the most severe wins: 4, then 3, then 130, then 2, then 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExitStatus {
+    /// 0.
+    Success,
+    /// 1.
+    FrameErrors,
+    /// 2.
+    Error,
+    /// 3.
+    SafetyFault,
+    /// 4.
+    ActuatorFailure,
+    /// 130.
+    Signal,
+}
+
+impl ExitStatus {
+    /// The process exit code.
+    pub fn code(self) -> u8 {
+        match self {
+            ExitStatus::Success => 0,
+            ExitStatus::FrameErrors => 1,
+            ExitStatus::Error => 2,
+            ExitStatus::SafetyFault => 3,
+            ExitStatus::ActuatorFailure => 4,
+            ExitStatus::Signal => 130,
+        }
+    }
 }
 
 /// Why the loop ended.
@@ -205,8 +250,10 @@ pub enum EndReason {
     ScriptEnd,
     /// `duration_s` reached.
     Duration,
-    /// A stop request (stdin `q`, Ctrl-C).
+    /// A stop request (stdin `q`).
     Stopped,
+    /// A termination signal (SIGINT, SIGTERM, SIGHUP).
+    Signal,
     /// The depth source failed.
     SourceFailed(String),
     /// Another error (actuator, detector, log).
@@ -221,6 +268,7 @@ impl EndReason {
             EndReason::ScriptEnd => "script_end",
             EndReason::Duration => "duration",
             EndReason::Stopped => "stopped",
+            EndReason::Signal => "signal",
             EndReason::SourceFailed(_) => "source_failed",
             EndReason::Error(_) => "error",
         }
@@ -237,6 +285,7 @@ impl EndReason {
             EndReason::ScriptEnd => "end of script".into(),
             EndReason::Duration => "duration reached".into(),
             EndReason::Stopped => "stopped".into(),
+            EndReason::Signal => "stopped by a signal".into(),
             EndReason::SourceFailed(s) => format!("source failed: {s}"),
             EndReason::Error(s) => format!("error: {s}"),
         }
@@ -252,6 +301,10 @@ pub struct Outcome {
     pub released: Result<Released, String>,
     /// The supervisor faulted at some point.
     pub faulted: bool,
+    /// The shutdown release was not confirmed (failed, or the glove did not report open).
+    pub release_unconfirmed: bool,
+    /// Frames the source could not deliver or the detector refused (each logged).
+    pub frame_errors: u64,
     /// Grasps started (transitions into Closing).
     pub closes: u64,
     /// Statistics.
@@ -259,6 +312,27 @@ pub struct Outcome {
     /// What the visualisation logged (`Err`: it failed), if it was on; set by the caller that
     /// owns it.
     pub viz: Option<Result<String, String>>,
+}
+
+impl Outcome {
+    /// The exit status (see [`ExitStatus`]).
+    pub fn exit_status(&self) -> ExitStatus {
+        if self.release_unconfirmed {
+            ExitStatus::ActuatorFailure
+        } else if self.faulted {
+            ExitStatus::SafetyFault
+        } else if self.end == EndReason::Signal {
+            ExitStatus::Signal
+        } else if matches!(self.end, EndReason::Error(_) | EndReason::SourceFailed(_))
+            || matches!(&self.viz, Some(Err(_)))
+        {
+            ExitStatus::Error
+        } else if self.frame_errors > 0 {
+            ExitStatus::FrameErrors
+        } else {
+            ExitStatus::Success
+        }
+    }
 }
 
 /// The monotonic wall clock the detector's stage timings are read from.
@@ -324,6 +398,7 @@ struct LoopState {
     timeline: Timeline,
     last_extent_mm: Option<[f64; 3]>,
     faulted: bool,
+    frame_errors: u64,
     closes: u64,
     now_s: f64,
     next_stats_s: Option<f64>,
@@ -400,6 +475,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 timeline: Timeline::new(),
                 last_extent_mm: None,
                 faulted: false,
+                frame_errors: 0,
                 closes: 0,
                 now_s: 0.0,
                 next_stats_s: options.stats_every_s,
@@ -451,6 +527,9 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
     /// by [`RunLoop::shutdown`]).
     pub fn step(&mut self, now_s: f64, requests: &Requests) -> anyhow::Result<Option<EndReason>> {
         self.st.now_s = now_s;
+        if requests.signal.swap(false, Ordering::SeqCst) {
+            return Ok(Some(EndReason::Signal));
+        }
         if requests.stop.swap(false, Ordering::SeqCst) {
             return Ok(Some(EndReason::Stopped));
         }
@@ -505,6 +584,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         let poll = inbox.poll(now_s);
         let delivery = inbox.stats();
         for e in &poll.errors {
+            self.st.frame_errors += 1;
             self.sinks
                 .log(json!({"type": "source_error", "time_s": now_s, "message": e}))?;
             (self.sinks.timeline)(&timeline::line(now_s, None, &format!("source error: {e}")));
@@ -543,6 +623,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 Some((det, info))
             }
             Err(e) => {
+                self.st.frame_errors += 1;
                 let msg = format!("{}: {e}", f.origin);
                 self.sinks
                     .log(json!({"type": "source_error", "time_s": now_s, "message": msg}))?;
@@ -693,6 +774,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 "time_s": now_s,
                 "frame": number,
                 "status": det.status,
+                "target_cluster_id": det.target.map(|t| t.id),
+                "target_centroid_mm": det.target.map(|t| t.centroid_mm),
                 "target_distance_mm": out.state.target_distance_mm,
                 "tau_mm": out.state.tau_mm,
                 "phase": phase_name(out.state.mode.phase),
@@ -786,6 +869,18 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 format!("release FAILED: {e}")
             }
         };
+        // A release the actuator does not confirm escalates: the run counts as faulted, an
+        // alarm record goes to the log and the exit status is ActuatorFailure.
+        let release_unconfirmed = !released.as_ref().is_ok_and(|r| r.open);
+        if release_unconfirmed {
+            self.st.faulted = true;
+            let _ = self.sinks.log(json!({
+                "type": "alarm",
+                "time_s": now_s,
+                "alarm": "release_not_confirmed",
+                "detail": rel_text,
+            }));
+        }
         (self.sinks.timeline)(&timeline::line(
             now_s,
             None,
@@ -810,6 +905,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             end,
             released,
             faulted: self.st.faulted,
+            release_unconfirmed,
+            frame_errors: self.st.frame_errors,
             closes: self.st.closes,
             summary,
             viz: None,

@@ -5,11 +5,12 @@
 //! | type | when | fields |
 //! |---|---|---|
 //! | `start` | first line | `source`, `actuator`, `mode`, `time` (`virtual`/`real`), `tick_hz`, `control` (the controller configuration) |
-//! | `frame` | every processed frame | `time_s`, `frame`, `status`, `target_distance_mm`, `tau_mm`, `phase`, `supervisor`, `command`, `closure`, `force_n`, `latency_ms`, `truth` (simulator only) |
+//! | `frame` | every processed frame | `time_s`, `frame`, `status`, `target_cluster_id`, `target_centroid_mm` (camera frame, mm), `target_distance_mm`, `tau_mm`, `phase`, `supervisor`, `command`, `closure`, `force_n`, `latency_ms`, `truth` (simulator only) |
 //! | `event` | every controller event | `time_s`, `frame`, `phase`, `supervisor`, `command`, `target_distance_mm`, `event` (the event with its reason) |
 //! | `source_error` | a frame the source could not deliver | `time_s`, `message` |
-//! | `shutdown` | the loop ends | `time_s`, `reason` (`end_of_stream`, `script_end`, `duration`, `stopped`, `source_failed`, `error`), `detail` |
+//! | `shutdown` | the loop ends | `time_s`, `reason` (`end_of_stream`, `script_end`, `duration`, `stopped`, `signal`, `source_failed`, `error`), `detail` |
 //! | `released` | the glove is open after the shutdown | `time_s`, `open`, `closure`, `took_s` |
+//! | `alarm` | the release at the end was not confirmed | `time_s`, `alarm` (`release_not_confirmed`), `detail` |
 //! | `end` | last line | the run summary (frames, drops, a live camera's counters, latency percentiles, stage medians) |
 //!
 //! The file is created new (an existing file is refused unless overwriting is asked for),

@@ -106,7 +106,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let _ = o.flush();
     };
     let mut stats = |l: &str| eprintln!("{l}");
-    let requests = Requests::default();
+    let requests = std::sync::Arc::new(Requests::default());
+    super::run::install_signal_handler(&requests)?;
     let outcome = super::run::execute(
         &p,
         args.log.as_deref(),

@@ -19,9 +19,11 @@
 //!   processed frame and controller tick streamed to Rerun, off the loop's thread; in real time
 //!   a frame arriving while the logger is busy is skipped for visualisation, never waited for
 //!   (see `crate::viz`).
-//! - Exit status: 0 = the run ended normally, 3 = the safety supervisor faulted during the run
-//!   (the glove was released by it), 2 = an error (the glove is released and the log flushed
-//!   first whenever the loop had started).
+//! - Exit status ([`exograsp_runtime::ExitStatus`]): 0 = the run ended normally, 1 = frames
+//!   could not be read or processed, 2 = a usage error or an error that ended the run, 3 = the
+//!   safety supervisor faulted, 4 = the release at the end was not confirmed (ALARM), 130 =
+//!   stopped by SIGINT / SIGTERM / SIGHUP. The glove is released and the log flushed first
+//!   whenever the loop had started.
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -34,7 +36,9 @@ use exograsp_control::script::Script;
 use exograsp_control::{ControllerConfig, ModeKind};
 use exograsp_runtime::actuator::ActuatorSpec;
 use exograsp_runtime::source::{parse_size, SimSpec, SourceSpec};
-use exograsp_runtime::{check_positive, EndReason, Outcome, Requests, RunLoop, RunOptions, Sinks};
+use exograsp_runtime::{
+    check_positive, EndReason, ExitStatus, Outcome, Requests, RunLoop, RunOptions, Sinks,
+};
 
 use crate::viz::{RerunArgs, RunViz};
 
@@ -328,7 +332,8 @@ pub(crate) fn execute(
     Ok(outcome)
 }
 
-/// The exit status of a finished run; prints the end report to stderr.
+/// The exit status of a finished run ([`exograsp_runtime::ExitStatus`]); prints the end report
+/// to stderr, with an ALARM line when the glove could not be confirmed open.
 pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
     for l in outcome.summary.lines() {
         eprintln!("{l}");
@@ -338,23 +343,51 @@ pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
         Some(Err(e)) => eprintln!("visualisation failed: {e}"),
         None => {}
     }
-    if let Err(e) = &outcome.released {
-        anyhow::bail!("the glove could not be released: {e}");
+    let status = outcome.exit_status();
+    match &outcome.released {
+        Err(e) => eprintln!(
+            "exograsp: ALARM: the glove could not be released: {e} — open it by hand (exit {})",
+            status.code()
+        ),
+        Ok(r) if !r.open => eprintln!(
+            "exograsp: ALARM: the glove did not report open after the release{} — check it \
+             (exit {})",
+            r.closure
+                .map_or_else(String::new, |c| format!(" (closure {c:.2})")),
+            status.code()
+        ),
+        Ok(_) => {}
     }
     match &outcome.end {
-        EndReason::Error(e) => anyhow::bail!("{e} (the glove was released)"),
-        EndReason::SourceFailed(e) => anyhow::bail!("source failed: {e} (the glove was released)"),
+        EndReason::Error(e) => eprintln!("exograsp: error: {e} (the glove was released)"),
+        EndReason::SourceFailed(e) => {
+            eprintln!("exograsp: error: source failed: {e} (the glove was released)")
+        }
+        EndReason::Signal => eprintln!("exograsp: stopped by a signal (the glove was released)"),
         _ => {}
     }
     if let Some(Err(e)) = &outcome.viz {
-        anyhow::bail!("{e} (the run itself ended normally)");
+        eprintln!("exograsp: error: {e} (the run itself ended normally)");
     }
-    Ok(if outcome.faulted {
+    if outcome.faulted && !outcome.release_unconfirmed {
         eprintln!("the safety supervisor faulted during the run (see the timeline / log)");
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    })
+    }
+    if status == ExitStatus::FrameErrors {
+        eprintln!(
+            "{} frame{} could not be read or processed (see the timeline / log)",
+            outcome.frame_errors,
+            if outcome.frame_errors == 1 { "" } else { "s" }
+        );
+    }
+    Ok(ExitCode::from(status.code()))
+}
+
+/// SIGINT, SIGTERM and SIGHUP ask the loop to end; it then releases the glove, writes the
+/// `shutdown`, `released` and `end` records and exits 130.
+pub(crate) fn install_signal_handler(requests: &Arc<Requests>) -> anyhow::Result<()> {
+    let r = Arc::clone(requests);
+    ctrlc::set_handler(move || r.signal.store(true, Ordering::SeqCst))
+        .map_err(|e| anyhow::anyhow!("installing the signal handler: {e}"))
 }
 
 fn spawn_stdin_reader(requests: Arc<Requests>) {
@@ -382,12 +415,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.stdin {
         spawn_stdin_reader(Arc::clone(&requests));
     }
-    // Ctrl-C asks the loop to stop; the loop then releases the glove and flushes the log.
-    {
-        let r = Arc::clone(&requests);
-        ctrlc::set_handler(move || r.stop.store(true, Ordering::SeqCst))
-            .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
-    }
+    install_signal_handler(&requests)?;
     let quiet = args.quiet;
     let stdout = std::io::stdout();
     let mut timeline = |l: &str| {

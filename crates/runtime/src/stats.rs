@@ -20,13 +20,92 @@ pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
     Some(v[rank.clamp(1, v.len()) - 1])
 }
 
-/// Accumulates per-frame measurements.
+/// Smallest value a [`Quantiles`] tells apart, ms (1 µs); smaller values count as this.
+const Q_MIN: f64 = 1e-3;
+/// Relative width of a [`Quantiles`] bucket: a reported quantile is within 0.05 % of the
+/// nearest-rank sample.
+const Q_STEP: f64 = 1.001;
+/// Buckets from [`Q_MIN`] to 1e5 ms (100 s); larger values count in the last one.
+const Q_BUCKETS: usize = 18_433;
+
+/// Nearest-rank quantiles of a stream of non-negative values (ms) in constant memory: a
+/// log-spaced histogram (0.1 % buckets, 1 µs .. 100 s; 72 KiB once the first value arrives),
+/// so that an hour-long run at 90 fps does not grow. The maximum is exact.
+#[derive(Debug, Clone, Default)]
+pub struct Quantiles {
+    counts: Vec<u32>,
+    n: u64,
+    max: f64,
+}
+
+impl Quantiles {
+    fn bucket(x: f64) -> usize {
+        if x <= Q_MIN {
+            return 0;
+        }
+        ((x / Q_MIN).ln() / Q_STEP.ln())
+            .floor()
+            .clamp(0.0, (Q_BUCKETS - 1) as f64) as usize
+    }
+
+    /// Adds a value; non-finite values are ignored.
+    pub fn push(&mut self, x: f64) {
+        if !x.is_finite() {
+            return;
+        }
+        if self.counts.is_empty() {
+            self.counts = vec![0; Q_BUCKETS];
+            self.max = x;
+        }
+        let b = Self::bucket(x);
+        self.counts[b] = self.counts[b].saturating_add(1);
+        self.n += 1;
+        self.max = self.max.max(x);
+    }
+
+    /// Values added.
+    pub fn len(&self) -> u64 {
+        self.n
+    }
+
+    /// No values yet.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Nearest-rank quantile `p` (0..=1): the geometric centre of the bucket holding the
+    /// ⌈p·n⌉-th value (the exact maximum for p = 1); `None` if empty.
+    pub fn quantile(&self, p: f64) -> Option<f64> {
+        if self.n == 0 {
+            return None;
+        }
+        let rank = ((p.clamp(0.0, 1.0) * self.n as f64).ceil() as u64).clamp(1, self.n);
+        if rank == self.n {
+            return Some(self.max);
+        }
+        let mut seen = 0u64;
+        for (b, &c) in self.counts.iter().enumerate() {
+            seen += u64::from(c);
+            if seen >= rank {
+                let centre = if b == 0 {
+                    Q_MIN
+                } else {
+                    Q_MIN * Q_STEP.powf(b as f64 + 0.5)
+                };
+                return Some(centre.min(self.max));
+            }
+        }
+        Some(self.max)
+    }
+}
+
+/// Accumulates per-frame measurements in constant memory.
 #[derive(Debug, Default)]
 pub struct Stats {
-    latency_ms: Vec<f64>,
-    processing_ms: Vec<f64>,
-    stages: [Vec<f64>; 7],
-    viz_ms: Vec<f64>,
+    latency_ms: Quantiles,
+    processing_ms: Quantiles,
+    stages: [Quantiles; 7],
+    viz_ms: Quantiles,
     frames: u64,
     first_frame_s: Option<f64>,
     last_frame_s: Option<f64>,
@@ -114,7 +193,7 @@ impl Stats {
 
     /// The summary so far.
     pub fn summary(&self, delivery: InboxStats, duration_s: f64) -> Summary {
-        let med = |i: usize| percentile(&self.stages[i], 0.5).unwrap_or(0.0);
+        let med = |i: usize| self.stages[i].quantile(0.5).unwrap_or(0.0);
         let processing_fps = match (self.first_frame_s, self.last_frame_s) {
             (Some(a), Some(b)) if b > a && self.frames > 1 => {
                 Some((self.frames - 1) as f64 / (b - a))
@@ -125,11 +204,11 @@ impl Stats {
             frames_processed: self.frames,
             delivery,
             processing_fps,
-            latency_p50_ms: percentile(&self.latency_ms, 0.5),
-            latency_p99_ms: percentile(&self.latency_ms, 0.99),
-            latency_max_ms: percentile(&self.latency_ms, 1.0),
-            processing_p50_ms: percentile(&self.processing_ms, 0.5),
-            processing_p99_ms: percentile(&self.processing_ms, 0.99),
+            latency_p50_ms: self.latency_ms.quantile(0.5),
+            latency_p99_ms: self.latency_ms.quantile(0.99),
+            latency_max_ms: self.latency_ms.quantile(1.0),
+            processing_p50_ms: self.processing_ms.quantile(0.5),
+            processing_p99_ms: self.processing_ms.quantile(0.99),
             stage_median_ms: (!self.stages[6].is_empty()).then(|| StageMedians {
                 cloud: med(0),
                 density: med(1),
@@ -139,8 +218,8 @@ impl Stats {
                 scene: med(5),
                 total: med(6),
             }),
-            viz_handoff_p50_ms: percentile(&self.viz_ms, 0.5),
-            viz_handoff_p99_ms: percentile(&self.viz_ms, 0.99),
+            viz_handoff_p50_ms: self.viz_ms.quantile(0.5),
+            viz_handoff_p99_ms: self.viz_ms.quantile(0.99),
             duration_s,
         }
     }
@@ -218,6 +297,44 @@ mod tests {
         assert_eq!(percentile(&v, 0.0), Some(1.0));
         assert_eq!(percentile(&[], 0.5), None);
         assert_eq!(percentile(&[3.0], 0.99), Some(3.0));
+    }
+
+    proptest::proptest! {
+        /// The constant-memory quantiles agree with the exact nearest-rank percentile within
+        /// the bucket width, and the maximum is exact.
+        #[test]
+        fn quantiles_match_the_exact_percentiles(
+            v in proptest::collection::vec(0.002f64..5_000.0, 1..400),
+            p in 0.0f64..1.0,
+        ) {
+            let mut q = Quantiles::default();
+            for &x in &v {
+                q.push(x);
+            }
+            let exact = percentile(&v, p).unwrap();
+            let approx = q.quantile(p).unwrap();
+            proptest::prop_assert!((approx / exact - 1.0).abs() <= 1.2e-3, "{approx} vs {exact}");
+            proptest::prop_assert_eq!(q.quantile(1.0), percentile(&v, 1.0));
+            proptest::prop_assert_eq!(q.len(), v.len() as u64);
+        }
+    }
+
+    #[test]
+    fn quantiles_do_not_grow_with_the_run() {
+        let mut q = Quantiles::default();
+        assert!(q.is_empty() && q.quantile(0.5).is_none());
+        q.push(f64::NAN);
+        assert!(q.is_empty());
+        for i in 0..1_000_000u32 {
+            q.push(f64::from(i % 1000) * 0.01);
+        }
+        assert_eq!(q.counts.len(), Q_BUCKETS);
+        assert_eq!(q.len(), 1_000_000);
+        // Values below 1 µs and above 100 s are kept in the end buckets.
+        q.push(0.0);
+        q.push(1e9);
+        assert_eq!(q.quantile(1.0), Some(1e9));
+        assert_eq!(q.quantile(0.0), Some(Q_MIN));
     }
 
     #[test]

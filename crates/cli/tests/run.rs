@@ -729,3 +729,45 @@ fn rerun_save_without_the_feature_is_refused_before_anything_moves() {
     );
     assert!(!log.exists() && !rrd.exists());
 }
+
+/// `--inject`: the fault starts where asked (a phase plus an offset), is logged, and the
+/// supervisor's reaction follows within its timeout; a bad spec is refused before anything moves.
+#[test]
+fn injected_faults_are_logged_and_reacted_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, log) = sim_run(
+        dir.path(),
+        "stall.jsonl",
+        &["--inject", "stall@armed+0.3+2"],
+    );
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let inject = of_type(&log, "inject");
+    assert_eq!(inject.len(), 1);
+    assert_eq!(inject[0]["kind"], "stall");
+    let armed_t = mode_events(&log)
+        .into_iter()
+        .find(|m| m.1 == "armed")
+        .expect("armed")
+        .0;
+    let t0 = inject[0]["time_s"].as_f64().unwrap();
+    assert!((t0 - (armed_t + 0.3)).abs() < 1e-6, "{t0} vs {armed_t}");
+    let f = faults(&log);
+    assert_eq!(f[0].1, "stale_depth", "{f:?}");
+    // The last frame before the stall came at most 0.1 s before it; the timeout is 0.5 s.
+    assert!(f[0].0 - t0 <= 0.5 + 0.01, "{f:?} after {t0}");
+    let o = run(&[
+        "run",
+        "--mode",
+        "button",
+        "--duration-s",
+        "1",
+        "--inject",
+        "melt@1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--inject melt@1: unknown kind `melt`"),
+        "{}",
+        stderr(&o)
+    );
+}

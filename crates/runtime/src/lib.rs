@@ -37,6 +37,7 @@
 
 pub mod actuator;
 pub mod inbox;
+pub mod inject;
 pub mod log;
 pub mod source;
 pub mod stats;
@@ -88,6 +89,8 @@ pub struct RunOptions {
     pub stats_every_s: Option<f64>,
     /// Scripted inputs.
     pub script: Option<Script>,
+    /// Injected faults ([`inject`]).
+    pub inject: Vec<inject::Injection>,
 }
 
 impl Default for RunOptions {
@@ -105,6 +108,7 @@ impl Default for RunOptions {
             tail_s: 3.0,
             stats_every_s: None,
             script: None,
+            inject: Vec::new(),
         }
     }
 }
@@ -402,6 +406,10 @@ struct LoopState {
     closes: u64,
     now_s: f64,
     next_stats_s: Option<f64>,
+    injector: inject::Injector,
+    /// The controller's phase after the previous step, and the loop time it was entered at
+    /// (phase-triggered injections).
+    phase: (Phase, f64),
 }
 
 /// The newest frame and what Algorithm 1 made of it.
@@ -479,6 +487,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 closes: 0,
                 now_s: 0.0,
                 next_stats_s: options.stats_every_s,
+                injector: inject::Injector::new(&options.inject),
+                phase: (Phase::Idle, 0.0),
             },
         })
     }
@@ -541,6 +551,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             Ok(d) => d,
             Err(end) => return Ok(Some(end)),
         };
+        let delivered = self.inject_frame(delivered, now_s)?;
         let picked = Instant::now();
         if self.script_over(now_s) {
             return Ok(Some(EndReason::ScriptEnd));
@@ -551,8 +562,11 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             None => None,
         };
         // 3–5. Actuator, script, user requests → control → command.
-        let reading = self.actuator.sense(now_s)?;
+        let reading = self.sense(now_s)?;
         let out = self.control(&frame, &reading, requests, now_s);
+        if out.state.mode.phase != self.st.phase.0 {
+            self.st.phase = (out.state.mode.phase, now_s);
+        }
         self.actuator.actuate(out.servo_command, now_s)?;
         let latency_ms = frame
             .as_ref()
@@ -594,6 +608,59 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             Some(Err(e)) => Err(EndReason::SourceFailed(e)),
             None => Ok((poll.frame, delivery)),
         })
+    }
+
+    /// Starts the injections due now (logged) and applies the image faults to the frame.
+    fn inject_frame(
+        &mut self,
+        delivered: Option<Delivered>,
+        now_s: f64,
+    ) -> anyhow::Result<Option<Delivered>> {
+        if self.st.injector.is_empty() {
+            return Ok(delivered);
+        }
+        for s in self
+            .st
+            .injector
+            .update(now_s, self.st.phase.0, self.st.phase.1)
+        {
+            self.sinks.log(json!({
+                "type": "inject",
+                "time_s": s.time_s,
+                "until_s": s.until_s,
+                "kind": s.kind,
+            }))?;
+            (self.sinks.timeline)(&timeline::line(
+                now_s,
+                None,
+                &format!(
+                    "inject: {} from {:.2} s to {:.2} s",
+                    s.kind, s.time_s, s.until_s
+                ),
+            ));
+        }
+        Ok(delivered.and_then(|mut d| {
+            let frame = self.st.injector.frame(now_s, Some(d.frame.frame))?;
+            d.frame.frame = frame;
+            Some(d)
+        }))
+    }
+
+    /// Reads the actuator, with the injected actuator faults applied.
+    fn sense(&mut self, now_s: f64) -> anyhow::Result<Reading> {
+        anyhow::ensure!(
+            !self.st.injector.actuator_dead(now_s),
+            "{}: no answer (injected actuator failure)",
+            self.actuator.describe()
+        );
+        let mut reading = self.actuator.sense(now_s)?;
+        if let Some(s) = reading.status.as_mut() {
+            s.heartbeat = self.st.injector.heartbeat(now_s, s.heartbeat);
+        }
+        if let Some(v) = self.st.injector.fsr(now_s) {
+            reading.fsr_adc = Some(v);
+        }
+        Ok(reading)
     }
 
     /// Without a depth source: the script and its tail are over.
@@ -651,7 +718,12 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             .as_mut()
             .map(|p| p.advance(now_s))
             .unwrap_or_default();
-        let fsr: Option<u16> = tick.fsr_adc.or(reading.fsr_adc);
+        let fsr: Option<u16> = self
+            .st
+            .injector
+            .fsr(now_s)
+            .or(tick.fsr_adc)
+            .or(reading.fsr_adc);
         let commands = UserCommands {
             arm: tick.commands.arm || requests.arm.swap(false, Ordering::SeqCst),
             disarm: tick.commands.disarm,
@@ -834,7 +906,14 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         let now_s = self.st.now_s;
         let delivery = self.inbox.as_ref().map(|i| i.stats()).unwrap_or_default();
         drop(self.inbox.take());
-        let released = self.actuator.release(now_s).map_err(|e| format!("{e:#}"));
+        let released = if self.st.injector.actuator_dead(now_s) {
+            Err(format!(
+                "{}: no answer (injected actuator failure)",
+                self.actuator.describe()
+            ))
+        } else {
+            self.actuator.release(now_s).map_err(|e| format!("{e:#}"))
+        };
         let mut log_result = self.sinks.log(json!({
             "type": "shutdown",
             "time_s": now_s,

@@ -7,6 +7,7 @@
 //! | `start` | first line | `source`, `actuator`, `mode`, `time` (`virtual`/`real`), `tick_hz`, `control` (the controller configuration) |
 //! | `frame` | every processed frame | `time_s`, `frame`, `status`, `target_cluster_id`, `target_centroid_mm` (camera frame, mm), `target_distance_mm`, `tau_mm`, `phase`, `supervisor`, `command`, `closure`, `force_n`, `latency_ms`, `truth` (simulator only) |
 //! | `event` | every controller event | `time_s`, `frame`, `phase`, `supervisor`, `command`, `target_distance_mm`, `event` (the event with its reason) |
+//! | `inject` | an injected fault starts (`--inject`) | `time_s`, `until_s`, `kind` |
 //! | `source_error` | a frame the source could not deliver | `time_s`, `message` |
 //! | `shutdown` | the loop ends | `time_s`, `reason` (`end_of_stream`, `script_end`, `duration`, `stopped`, `signal`, `source_failed`, `error`), `detail` |
 //! | `released` | the glove is open after the shutdown | `time_s`, `open`, `closure`, `took_s` |

@@ -113,6 +113,12 @@ pub struct Args {
     /// Start disarmed (arm with a script `arm` line or `a` on stdin); default: armed at start.
     #[arg(long)]
     pub start_disarmed: bool,
+    /// Inject a fault (repeatable): `KIND@WHEN[+DURATION][=VALUE]`, KIND one of freeze,
+    /// repeat, back, blank, constant, stall, fsr, heartbeat, actuator; WHEN a time in s or a
+    /// phase with an offset (`closing+0.5`), e.g. `--inject freeze@holding+0.2+0.6`,
+    /// `--inject fsr@closing+0.3=0` (see `exograsp_runtime::inject`).
+    #[arg(long, value_name = "SPEC")]
+    pub inject: Vec<String>,
     /// Fault injection: deliver this many frames, then none (a frozen camera).
     #[arg(long, value_name = "N")]
     pub stall_after_frames: Option<u64>,
@@ -286,6 +292,12 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         tail_s: a.tail_s,
         stats_every_s: a.stats_every,
         script,
+        inject: a
+            .inject
+            .iter()
+            .map(|i| exograsp_runtime::inject::Injection::parse(i))
+            .collect::<Result<_, _>>()
+            .map_err(anyhow::Error::msg)?,
     };
     options.validate()?;
     Ok(Prepared {
@@ -358,12 +370,15 @@ pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
         ),
         Ok(_) => {}
     }
+    let released = if outcome.release_unconfirmed {
+        "the release was NOT confirmed"
+    } else {
+        "the glove was released"
+    };
     match &outcome.end {
-        EndReason::Error(e) => eprintln!("exograsp: error: {e} (the glove was released)"),
-        EndReason::SourceFailed(e) => {
-            eprintln!("exograsp: error: source failed: {e} (the glove was released)")
-        }
-        EndReason::Signal => eprintln!("exograsp: stopped by a signal (the glove was released)"),
+        EndReason::Error(e) => eprintln!("exograsp: error: {e} ({released})"),
+        EndReason::SourceFailed(e) => eprintln!("exograsp: error: source failed: {e} ({released})"),
+        EndReason::Signal => eprintln!("exograsp: stopped by a signal ({released})"),
         _ => {}
     }
     if let Some(Err(e)) = &outcome.viz {

@@ -358,8 +358,8 @@ fn sup_name(s: SupervisorState) -> Value {
 
 /// Output sinks of a run.
 pub struct Sinks<'a> {
-    /// The JSON-lines log.
-    pub log: Option<&'a mut log::EventLog>,
+    /// The records of the run (the JSON-lines `--log`, or memory).
+    pub log: Option<&'a mut dyn log::RecordSink>,
     /// Timeline lines (human-readable), as they happen.
     pub timeline: &'a mut dyn FnMut(&str),
     /// Stats lines (on request and every `stats_every_s`).

@@ -24,6 +24,28 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use serde_json::Value;
 
+/// Where the run's records go: the JSON-lines file ([`EventLog`]) or memory ([`Records`]).
+pub trait RecordSink {
+    /// Appends one record.
+    fn write(&mut self, v: &Value) -> anyhow::Result<()>;
+    /// Makes what was written durable (a file: flushed).
+    fn flush(&mut self) -> anyhow::Result<()>;
+}
+
+/// Records kept in memory (evaluations, tests).
+#[derive(Debug, Clone, Default)]
+pub struct Records(pub Vec<Value>);
+
+impl RecordSink for Records {
+    fn write(&mut self, v: &Value) -> anyhow::Result<()> {
+        self.0.push(v.clone());
+        Ok(())
+    }
+    fn flush(&mut self) -> anyhow::Result<()> {
+        Ok(())
+    }
+}
+
 /// An open event log.
 pub struct EventLog {
     path: PathBuf,
@@ -55,9 +77,11 @@ impl EventLog {
             out: BufWriter::new(file),
         })
     }
+}
 
+impl RecordSink for EventLog {
     /// Appends one line.
-    pub fn write(&mut self, v: &Value) -> anyhow::Result<()> {
+    fn write(&mut self, v: &Value) -> anyhow::Result<()> {
         serde_json::to_writer(&mut self.out, v)
             .map_err(anyhow::Error::from)
             .and_then(|()| self.out.write_all(b"\n").map_err(anyhow::Error::from))
@@ -65,7 +89,7 @@ impl EventLog {
     }
 
     /// Flushes to the file.
-    pub fn flush(&mut self) -> anyhow::Result<()> {
+    fn flush(&mut self) -> anyhow::Result<()> {
         self.out
             .flush()
             .with_context(|| format!("writing the log {}", self.path.display()))

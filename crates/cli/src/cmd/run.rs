@@ -331,7 +331,9 @@ pub(crate) fn execute(
     let inbox = p.options.open_inbox(std::time::Instant::now())?;
     let mut actuator = p.options.actuator.open()?;
     let mut sinks = Sinks {
-        log: log.as_mut(),
+        log: log
+            .as_mut()
+            .map(|l| l as &mut dyn exograsp_runtime::log::RecordSink),
         timeline,
         stats,
         viz: viz

@@ -15,7 +15,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use exograsp_io::source::StreamStats;
+use exograsp_io::source::{SourceError, StreamStats};
 
 use crate::source::{Feed, FeedFrame, SourceSpec};
 
@@ -67,6 +67,14 @@ pub trait Inbox {
     fn stats(&self) -> InboxStats;
 }
 
+fn open(spec: &SourceSpec, fps: Option<f64>, looping: bool) -> Result<Feed, SourceError> {
+    if looping {
+        spec.open_feed_looping(fps)
+    } else {
+        spec.open_feed(fps)
+    }
+}
+
 /// Simulated-time delivery (single thread, deterministic).
 pub struct VirtualInbox {
     feed: Feed,
@@ -82,9 +90,10 @@ impl VirtualInbox {
     pub fn new(
         spec: &SourceSpec,
         fps: Option<f64>,
+        looping: bool,
         stall_after: Option<u64>,
     ) -> anyhow::Result<Self> {
-        Ok(Self::with_feed(spec.open_feed(fps)?, stall_after))
+        Ok(Self::with_feed(open(spec, fps, looping)?, stall_after))
     }
 
     /// Delivers from an opened feed.
@@ -193,6 +202,7 @@ impl ThreadInbox {
     pub fn spawn(
         spec: SourceSpec,
         fps: Option<f64>,
+        looping: bool,
         stall_after: Option<u64>,
         start: Instant,
     ) -> anyhow::Result<Self> {
@@ -206,7 +216,7 @@ impl ThreadInbox {
         let thread = std::thread::Builder::new()
             .name("exograsp-frames".into())
             .spawn(move || {
-                let mut feed = match spec.open_feed(fps) {
+                let mut feed = match open(&spec, fps, looping) {
                     Ok(f) => {
                         let _ = opened_tx.send(Ok(()));
                         f

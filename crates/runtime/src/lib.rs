@@ -73,6 +73,8 @@ pub struct RunOptions {
     /// Playback rate of the source, frames per second (`None`: a recording's own timestamps, a
     /// frame folder's 10 fps, the simulator's own rate).
     pub fps: Option<f64>,
+    /// Play the source again each time it ends (soak tests, demonstrations).
+    pub loop_source: bool,
     /// Fault injection: deliver this many frames, then none (a frozen camera).
     pub stall_after_frames: Option<u64>,
     /// The actuator.
@@ -100,6 +102,7 @@ impl Default for RunOptions {
             detect: DetectConfig::default(),
             source: None,
             fps: None,
+            loop_source: false,
             stall_after_frames: None,
             actuator: ActuatorSpec::Sim(Default::default()),
             tick_hz: 100.0,
@@ -174,11 +177,13 @@ impl RunOptions {
             Some(s) if self.virtual_time => Some(Box::new(VirtualInbox::new(
                 s,
                 self.fps,
+                self.loop_source,
                 self.stall_after_frames,
             )?)),
             Some(s) => Some(Box::new(ThreadInbox::spawn(
                 s.clone(),
                 self.fps,
+                self.loop_source,
                 self.stall_after_frames,
                 start,
             )?)),

@@ -223,20 +223,43 @@ impl SourceSpec {
     /// Opens the source for the run loop: `fps` overrides the source's own timestamps (frame n
     /// is due at n/fps); frame folders default to [`DEFAULT_FOLDER_FPS`].
     pub fn open_feed(&self, fps: Option<f64>) -> Result<Feed, SourceError> {
-        let inner = match self {
-            SourceSpec::Sim(s) => FeedInner::Sim(Box::new(SimSource::new(s)?)),
-            other => FeedInner::Plain(other.open(fps)?),
-        };
         let fps = match self {
             SourceSpec::Folder { .. } => Some(fps.unwrap_or(DEFAULT_FOLDER_FPS)),
             SourceSpec::Sim(s) => Some(s.fps),
             SourceSpec::Recording(_) => fps,
         };
         Ok(Feed {
-            inner,
+            inner: self.open_inner(fps)?,
             fps,
             index: 0,
             first_ts: None,
+            looping: None,
+        })
+    }
+
+    /// As [`SourceSpec::open_feed`], but when the source ends it is opened again and played
+    /// once more, for ever (soak tests, demonstrations); frame numbers keep increasing across
+    /// passes. Needs a fixed rate: a recording needs `fps`.
+    pub fn open_feed_looping(&self, fps: Option<f64>) -> Result<Feed, SourceError> {
+        let mut feed = self.open_feed(fps)?;
+        if feed.fps.is_none() {
+            return Err(spec_error(
+                &self.describe(),
+                "playing a recording in a loop needs a fixed rate (--fps)".into(),
+            ));
+        }
+        feed.looping = Some(Looping {
+            spec: self.clone(),
+            offset: 0,
+            next_number: 0,
+        });
+        Ok(feed)
+    }
+
+    fn open_inner(&self, fps: Option<f64>) -> Result<FeedInner, SourceError> {
+        Ok(match self {
+            SourceSpec::Sim(s) => FeedInner::Sim(Box::new(SimSource::new(s)?)),
+            other => FeedInner::Plain(other.open(fps)?),
         })
     }
 
@@ -436,6 +459,13 @@ enum FeedInner {
     Sim(Box<SimSource>),
 }
 
+/// A looping feed's state: what to reopen, and the frame-number offset of this pass.
+struct Looping {
+    spec: SourceSpec,
+    offset: u64,
+    next_number: u64,
+}
+
 /// A source with its playback schedule: frame n is due at n/fps, or at its own timestamp
 /// relative to the first frame; simulated frames carry their ground truth.
 pub struct Feed {
@@ -443,6 +473,7 @@ pub struct Feed {
     fps: Option<f64>,
     index: u64,
     first_ts: Option<f64>,
+    looping: Option<Looping>,
 }
 
 impl Feed {
@@ -453,23 +484,40 @@ impl Feed {
             fps,
             index: 0,
             first_ts: None,
+            looping: None,
         }
+    }
+
+    fn read(&mut self) -> Result<(Option<Frame>, Option<FrameTruth>), SourceError> {
+        Ok(match &mut self.inner {
+            FeedInner::Plain(s) => (s.next_frame()?, None),
+            FeedInner::Sim(s) => {
+                let f = s.next_frame()?;
+                (f, s.last_truth().cloned())
+            }
+        })
     }
 
     /// The next frame, `Ok(None)` at the end; a recoverable error skips one frame.
     pub fn next_frame(&mut self) -> Result<Option<FeedFrame>, SourceError> {
         let n = self.index;
         self.index += 1;
-        let (frame, truth) = match &mut self.inner {
-            FeedInner::Plain(s) => (s.next_frame()?, None),
-            FeedInner::Sim(s) => {
-                let f = s.next_frame()?;
-                (f, s.last_truth().cloned())
+        let (mut frame, mut truth) = self.read()?;
+        if frame.is_none() {
+            if let Some(l) = &mut self.looping {
+                // The end of a pass: the next one numbers on from the last frame's number.
+                l.offset = l.next_number;
+                self.inner = l.spec.open_inner(self.fps)?;
+                (frame, truth) = self.read()?;
             }
-        };
-        let Some(frame) = frame else {
+        }
+        let Some(mut frame) = frame else {
             return Ok(None);
         };
+        if let Some(l) = &mut self.looping {
+            frame.frame_number += l.offset;
+            l.next_number = l.next_number.max(frame.frame_number + 1);
+        }
         let due_s = match self.fps {
             Some(fps) => n as f64 / fps,
             None => {
@@ -567,5 +615,36 @@ mod tests {
             due.push(f.due_s);
         }
         assert_eq!(due, vec![0.0, 0.1, 0.2]);
+    }
+
+    #[test]
+    fn a_looping_feed_plays_again_with_increasing_numbers() {
+        let spec = SourceSpec::Sim(SimSpec {
+            frames: 2,
+            width: 64,
+            height: 48,
+            ..SimSpec::default()
+        });
+        let mut feed = spec.open_feed_looping(None).unwrap();
+        let got: Vec<(u64, f64)> = (0..5)
+            .map(|_| {
+                let f = feed.next_frame().unwrap().unwrap();
+                (f.frame.frame_number, f.due_s)
+            })
+            .collect();
+        assert_eq!(got, vec![(0, 0.0), (1, 0.1), (2, 0.2), (3, 0.3), (4, 0.4)]);
+        // A recording plays at its own timestamps unless given a rate: in a loop it needs one.
+        let bag = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../fixtures/recordings/uois_lab_tabletop_9frames.bag"
+        );
+        let spec = SourceSpec::Recording(format!("bag:{bag}"));
+        let e = spec.open_feed_looping(None).err().expect("refused");
+        assert!(e.to_string().contains("needs a fixed rate (--fps)"), "{e}");
+        let mut feed = spec.open_feed_looping(Some(30.0)).unwrap();
+        let numbers: Vec<u64> = (0..12)
+            .map(|_| feed.next_frame().unwrap().unwrap().frame.frame_number)
+            .collect();
+        assert!(numbers.windows(2).all(|w| w[1] > w[0]), "{numbers:?}");
     }
 }

@@ -97,6 +97,10 @@ pub struct Args {
     /// their own timestamps unless this is given).
     #[arg(long, value_name = "FPS")]
     pub fps: Option<f64>,
+    /// Play the source again each time it ends (frame numbers keep increasing; a recording
+    /// needs --fps); stop with --duration-s, `q` or a signal.
+    #[arg(long = "loop")]
+    pub loop_source: bool,
     /// Simulated time: deterministic, as fast as the machine goes (no sleeping).
     #[arg(long)]
     pub fast: bool,
@@ -284,6 +288,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         detect,
         source,
         fps: a.fps,
+        loop_source: a.loop_source,
         stall_after_frames: a.stall_after_frames,
         actuator: ActuatorSpec::parse(&a.actuator).map_err(anyhow::Error::msg)?,
         tick_hz: a.tick_hz,

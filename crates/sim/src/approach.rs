@@ -8,6 +8,9 @@
 //! 8–12 Hz (the band of physiological hand tremor) of amplitude `tremor_mm`, and slow postural
 //! sway, a sinusoid per axis at 0.2–0.6 Hz of amplitude `sway_mm` applied to the gaze point, plus
 //! a roll tremor. At 10 fps the 8–12 Hz tremor is aliased, as in a real camera.
+//!
+//! [`ApproachConfig::protocol`] selects the protocol: `approach` (the default) is the above,
+//! unchanged; the whole grasp protocol and the no-grasp variants are in [`crate::protocol`].
 
 use exograsp_core::rng::Rng;
 use serde::Serialize;
@@ -15,6 +18,9 @@ use serde::Serialize;
 use crate::catalogue::ObjectSpec;
 use crate::error::{invalid, SimError};
 use crate::geometry::{add, Pose};
+use crate::protocol::{
+    protocol_trajectory, HandNoise, Phase, Protocol, ProtocolConfig, Trajectory, TrajectoryInput,
+};
 use crate::scene::{
     camera_pose_looking_at, place_objects, PlacedObject, Range, Scene, SceneConfig,
 };
@@ -22,7 +28,18 @@ use crate::scene::{
 /// How approach sequences are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ApproachConfig {
-    /// Frames per sequence (≥ 2). Default 100 (the paper's first 100 frames).
+    /// The protocol the hand follows. Default `approach` (the RSR protocol: the fields below
+    /// up to `grasp_range_mm`); the others take their durations and distances from `timing`.
+    pub protocol: Protocol,
+    /// Durations and distances of the protocols other than `approach`.
+    pub timing: ProtocolConfig,
+    /// The approached object is not the eq. 14 target (the eligible object of smallest visible
+    /// centroid distance) in the first frame: the hand starts from behind a nearer distractor.
+    /// Needs at least one distractor and a protocol that approaches an object; enforced by
+    /// [`crate::ApproachSpec::sequence`], which knows the camera (redraws until it holds).
+    pub approached_not_nearest: bool,
+    /// Frames per sequence (≥ 2) of the `approach` protocol. Default 100 (the paper's first
+    /// 100 frames). The other protocols' length follows from their durations and `fps`.
     pub frames: usize,
     /// Frame rate, Hz. Default 10 (the paper's camera rate).
     pub fps: f64,
@@ -69,6 +86,9 @@ impl Default for ApproachConfig {
             sway_hz: Range::new(0.2, 0.6),
             grasp_range_mm: 400.0,
             distractors: (0, 0),
+            protocol: Protocol::Approach,
+            timing: ProtocolConfig::default(),
+            approached_not_nearest: false,
         }
     }
 }
@@ -158,46 +178,92 @@ impl ApproachConfig {
                 format!("{}..{}", self.distractors.0, self.distractors.1),
             ));
         }
+        self.timing.validate()?;
+        if self.approached_not_nearest {
+            if !self.protocol.approaches_an_object() {
+                return Err(invalid(
+                    "approached_not_nearest",
+                    "a protocol that approaches an object (approach, grasp, withdraw)",
+                    self.protocol,
+                ));
+            }
+            if self.distractors.0 == 0 {
+                return Err(invalid(
+                    "approached_not_nearest",
+                    "at least one distractor (distractors min >= 1)",
+                    format!("{}..{}", self.distractors.0, self.distractors.1),
+                ));
+            }
+        }
         Ok(())
     }
 }
 
-/// One approach: the static scene and the camera trajectory.
+/// One sequence: the scene, the camera trajectory and, per frame, the phase and what moves with
+/// the hand. The per-frame vectors other than `poses` and `times_s` may be shorter than
+/// `poses` (a caller appending dwell frames): their last value holds for the frames beyond.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ApproachSequence {
-    /// The scene (static during the approach).
+    /// The scene as placed (the approached object moves with the hand where `carried` says so).
     pub scene: Scene,
-    /// Index of the approached object in `scene.objects`.
+    /// Index in `scene.objects` of the approached object (`pass-by` and `rest`: the object
+    /// the sequence was drawn around, which the hand does not approach).
     pub approached_index: usize,
     /// `world_from_camera` per frame.
     pub poses: Vec<Pose>,
     /// Time of each frame, s.
     pub times_s: Vec<f64>,
+    /// The protocol followed.
+    pub protocol: Protocol,
+    /// Phase of each frame.
+    pub phases: Vec<Phase>,
+    /// Per frame, the world motion applied to the approached object (`None`: at rest where it
+    /// was placed).
+    pub carried: Vec<Option<Pose>>,
+    /// Per frame, the fraction of the image height the fingers cover.
+    pub hand_occlusion: Vec<f64>,
+}
+
+impl ApproachSequence {
+    /// The object the hand approaches: `None` for `pass-by` and `rest`.
+    pub fn approached(&self) -> Option<usize> {
+        self.protocol
+            .approaches_an_object()
+            .then_some(self.approached_index)
+    }
+
+    /// Phase of frame `i` (the last phase beyond the end).
+    pub fn phase(&self, i: usize) -> Phase {
+        self.phases
+            .get(i)
+            .or(self.phases.last())
+            .copied()
+            .unwrap_or(Phase::Approach)
+    }
+
+    /// World motion of the approached object in frame `i` (the last value beyond the end).
+    pub fn carried(&self, i: usize) -> Option<Pose> {
+        self.carried
+            .get(i)
+            .or(self.carried.last())
+            .copied()
+            .flatten()
+    }
+
+    /// Fraction of the image height the fingers cover in frame `i`.
+    pub fn hand_occlusion(&self, i: usize) -> f64 {
+        self.hand_occlusion
+            .get(i)
+            .or(self.hand_occlusion.last())
+            .copied()
+            .unwrap_or(0.0)
+    }
 }
 
 /// Minimum-jerk profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ ∈ [0, 1].
 pub fn minimum_jerk(tau: f64) -> f64 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
-}
-
-struct Sine {
-    amp: f64,
-    hz: f64,
-    phase: f64,
-}
-
-impl Sine {
-    fn draw(amp: f64, band: &Range, rng: &mut Rng) -> Self {
-        Self {
-            amp,
-            hz: band.sample(rng),
-            phase: std::f64::consts::TAU * rng.unit_f64(),
-        }
-    }
-    fn at(&self, t: f64) -> f64 {
-        self.amp * (std::f64::consts::TAU * self.hz * t + self.phase).sin()
-    }
 }
 
 /// Draws an approach toward `approached` on a table drawn with `scene_config` (distractors come
@@ -251,23 +317,50 @@ pub fn approach_sequence(
     };
     let centre = scene.objects[approached_index].centre_m();
 
+    if config.protocol != Protocol::Approach {
+        let azimuth = start_azimuth(&scene, approached_index, config, rng);
+        let noise = hand_noise(config, rng);
+        let input = TrajectoryInput {
+            scene: &scene,
+            approached_index,
+            fps: config.fps,
+            start_distance_m: config.start_distance_m,
+            start_pitch_deg: config.start_pitch_deg,
+            end_pitch_deg: config.end_pitch_deg,
+            protocol: config.protocol,
+            timing: &config.timing,
+            azimuth_rad: azimuth,
+        };
+        let Trajectory {
+            poses,
+            times_s,
+            phases,
+            carried,
+            hand_occlusion,
+        } = protocol_trajectory(&input, &noise, rng)?;
+        return Ok(ApproachSequence {
+            scene,
+            approached_index,
+            poses,
+            times_s,
+            protocol: config.protocol,
+            phases,
+            carried,
+            hand_occlusion,
+        });
+    }
+
     let d0 = config.start_distance_m.sample(rng);
     let d1 = config.end_distance_m.sample(rng);
     let p0 = config.start_pitch_deg.sample(rng).to_radians();
     let p1 = config.end_pitch_deg.sample(rng).to_radians();
-    let azimuth = std::f64::consts::TAU * rng.unit_f64();
+    let azimuth = start_azimuth(&scene, approached_index, config, rng);
     let aim_offset = [
         0.03 * (2.0 * rng.unit_f64() - 1.0),
         0.03 * (2.0 * rng.unit_f64() - 1.0),
         0.0,
     ];
-    let tremor: Vec<Sine> = (0..3)
-        .map(|_| Sine::draw(config.tremor_mm / 1000.0, &config.tremor_hz, rng))
-        .collect();
-    let sway: Vec<Sine> = (0..3)
-        .map(|_| Sine::draw(config.sway_mm / 1000.0, &config.sway_hz, rng))
-        .collect();
-    let roll = Sine::draw(config.tremor_roll_deg.to_radians(), &config.tremor_hz, rng);
+    let noise = hand_noise(config, rng);
     let roll0 = (2.0 * rng.unit_f64() - 1.0) * 5f64.to_radians();
 
     let mut poses = Vec::with_capacity(config.frames);
@@ -279,39 +372,64 @@ pub fn approach_sequence(
         let pitch = p0 + (p1 - p0) * s;
         // Sway fades as the hand settles on the object.
         let fade = 1.0 - 0.7 * s;
-        let look = add(
-            add(centre, aim_offset),
-            [
-                sway[0].at(t) * fade,
-                sway[1].at(t) * fade,
-                sway[2].at(t) * fade * 0.3,
-            ],
-        );
-        let pose = camera_pose_looking_at(look, d, azimuth, pitch, roll0 + roll.at(t)).ok_or_else(
-            || {
+        let look = add(add(centre, aim_offset), noise.sway(t, fade));
+        let pose = camera_pose_looking_at(look, d, azimuth, pitch, roll0 + noise.roll(t))
+            .ok_or_else(|| {
                 invalid(
                     "pitch",
                     "not vertical (the camera roll is undefined)",
                     pitch.to_degrees(),
                 )
-            },
-        )?;
+            })?;
         let pose = Pose {
-            translation_m: add(
-                pose.translation_m,
-                [tremor[0].at(t), tremor[1].at(t), tremor[2].at(t)],
-            ),
+            translation_m: add(pose.translation_m, noise.tremor(t)),
             ..pose
         };
         poses.push(pose);
         times_s.push(t);
     }
+    let n = poses.len();
     Ok(ApproachSequence {
         scene,
         approached_index,
         poses,
         times_s,
+        protocol: Protocol::Approach,
+        phases: vec![Phase::Approach; n],
+        carried: vec![None; n],
+        hand_occlusion: vec![0.0; n],
     })
+}
+
+/// The tremor, sway and roll-tremor sinusoids of `config`.
+fn hand_noise(config: &ApproachConfig, rng: &mut Rng) -> HandNoise {
+    HandNoise::draw(
+        config.tremor_mm,
+        &config.tremor_hz,
+        config.sway_mm,
+        &config.sway_hz,
+        config.tremor_roll_deg,
+        rng,
+    )
+}
+
+/// The horizontal view direction at the start, rad: uniform, or — with
+/// `approached_not_nearest` — from behind a random distractor towards the approached object
+/// (±30°), so that the distractor is nearer the camera at the start.
+fn start_azimuth(
+    scene: &Scene,
+    approached_index: usize,
+    config: &ApproachConfig,
+    rng: &mut Rng,
+) -> f64 {
+    let n = scene.objects.len();
+    if !config.approached_not_nearest || n < 2 {
+        return std::f64::consts::TAU * rng.unit_f64();
+    }
+    let k = (approached_index + 1 + rng.below(n - 1)) % n;
+    let a = scene.objects[approached_index].base_m;
+    let d = scene.objects[k].base_m;
+    (a[1] - d[1]).atan2(a[0] - d[0]) + (2.0 * rng.unit_f64() - 1.0) * 30f64.to_radians()
 }
 
 #[cfg(test)]

@@ -11,6 +11,8 @@
 //! | RealSense D415-like sensor model | [`sensor`] |
 //! | ground truth, target by eq. 14 | [`truth`] |
 //! | approach sequences (RSR protocol) | [`approach`] |
+//! | the whole grasp protocol, withdraw, pass-by, rest | [`protocol`] |
+//! | a live [`exograsp_io::DepthSource`] of a sequence | [`source`] |
 //! | files (PNG, JSON) | [`output`] (the only module doing I/O) |
 //!
 //! Everything is seeded: frame `i` of a set is a pure function of the set's seed and `i`
@@ -22,9 +24,11 @@ pub mod catalogue;
 pub mod error;
 pub mod geometry;
 pub mod output;
+pub mod protocol;
 pub mod render;
 pub mod scene;
 pub mod sensor;
+pub mod source;
 pub mod truth;
 
 use exograsp_core::rng::Rng;
@@ -33,11 +37,13 @@ use exograsp_core::{DepthImage, Intrinsics};
 pub use approach::{approach_sequence, ApproachConfig, ApproachSequence};
 pub use catalogue::{object_by_name, object_set, Category, GraspType, ObjectSpec, CATALOGUE};
 pub use error::SimError;
+pub use protocol::{Phase, Protocol, ProtocolConfig};
 pub use scene::{generate_scene, Scene, SceneConfig};
 pub use sensor::{d415_intrinsics, SensorModel};
+pub use source::ApproachSource;
 pub use truth::{min_target_px, GroundTruth, DEFAULT_MIN_VISIBLE_PX};
 
-use geometry::Pose;
+use geometry::{Pose, Solid, Vec3};
 
 /// One generated frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,14 +81,46 @@ pub fn render_frame(
     min_visible_px: usize,
     rng: &mut Rng,
 ) -> Result<Frame, SimError> {
+    let centres: Vec<Vec3> = scene.objects.iter().map(|o| o.centre_m()).collect();
+    render_solids(
+        name,
+        seed,
+        scene,
+        &scene.solids(),
+        &centres,
+        world_from_camera,
+        intr,
+        sensor,
+        min_visible_px,
+        rng,
+    )
+}
+
+/// [`render_frame`] of the given solids (the scene's, moved and added to) with the objects'
+/// centres where they are in this frame; the scene gives the planes, the table and the objects'
+/// identities.
+#[allow(clippy::too_many_arguments)]
+fn render_solids(
+    name: String,
+    seed: u64,
+    scene: &Scene,
+    solids: &[Solid],
+    centres_m: &[Vec3],
+    world_from_camera: &Pose,
+    intr: &Intrinsics,
+    sensor: &SensorModel,
+    min_visible_px: usize,
+    rng: &mut Rng,
+) -> Result<Frame, SimError> {
     intr.validate()?;
     sensor.validate()?;
-    let ideal = render::render(&scene.solids(), &scene.planes(), world_from_camera, intr);
+    let ideal = render::render(solids, &scene.planes(), world_from_camera, intr);
     let (depth, label) = sensor.apply(&ideal, intr, rng)?;
     let truth = truth::ground_truth(
         name,
         seed,
         scene,
+        centres_m,
         world_from_camera,
         intr,
         &ideal,
@@ -112,6 +150,9 @@ pub struct ScenesSpec {
     /// Set seed.
     pub seed: u64,
 }
+
+/// Draws [`ApproachSpec::sequence`] makes at most for `approached_not_nearest`.
+pub const NOT_NEAREST_ATTEMPTS: usize = 200;
 
 /// Stream ids of [`frame_seed`].
 const STREAM_SCENE: u64 = 1;
@@ -163,13 +204,77 @@ impl ApproachSpec {
         format!("seq_{index:03}_{name}")
     }
 
-    /// Sequence `index` (its scene and trajectory).
+    /// Sequence `index` (its scene and trajectory). With `approached_not_nearest` the draw is
+    /// repeated (from the same seeded stream) until the approached object is not the eq. 14
+    /// target of the first frame — another object is — up to [`NOT_NEAREST_ATTEMPTS`] times.
     pub fn sequence(&self, index: usize) -> Result<ApproachSequence, SimError> {
         let o = self.approached.get(index).ok_or_else(|| {
             error::invalid("sequence", "an index below the number of sequences", index)
         })?;
         let mut rng = Rng::new(frame_seed(self.seed, STREAM_SEQUENCE, index as u64));
-        approach_sequence(o, &self.scene, &self.approach, &mut rng)
+        if !self.approach.approached_not_nearest {
+            return approach_sequence(o, &self.scene, &self.approach, &mut rng);
+        }
+        for _ in 0..NOT_NEAREST_ATTEMPTS {
+            let seq = approach_sequence(o, &self.scene, &self.approach, &mut rng)?;
+            let target = self.start_target(&seq)?;
+            if target.is_some_and(|t| t != seq.approached_index) {
+                return Ok(seq);
+            }
+        }
+        Err(error::invalid(
+            "approached_not_nearest",
+            "an arrangement in which another object is nearer at the start (more distractors \
+             or a larger image may help)",
+            format!("none in {NOT_NEAREST_ATTEMPTS} draws"),
+        ))
+    }
+
+    /// Index of the eq. 14 target of the first frame of `seq` (from the noise-free render, as
+    /// the ground truth computes it).
+    pub fn start_target(&self, seq: &ApproachSequence) -> Result<Option<usize>, SimError> {
+        let pose = seq
+            .poses
+            .first()
+            .ok_or_else(|| error::invalid("frames", "at least one frame", 0))?;
+        let (solids, centres) = self.solids(seq, 0, pose);
+        let ideal = render::render(&solids, &seq.scene.planes(), pose, &self.intrinsics);
+        let truth = truth::ground_truth(
+            String::new(),
+            0,
+            &seq.scene,
+            &centres,
+            pose,
+            &self.intrinsics,
+            &ideal,
+            &ideal.label,
+            (self.sensor.min_range_m, self.sensor.max_range_m),
+            self.sensor.depth_unit_m,
+            self.min_visible_px,
+        );
+        Ok(truth.target.map(|t| t.index))
+    }
+
+    /// The solids of frame `frame` of `seq` (the approached object where the hand holds it,
+    /// the fingers in view) and the objects' centres, world frame.
+    fn solids(&self, seq: &ApproachSequence, frame: usize, pose: &Pose) -> (Vec<Solid>, Vec<Vec3>) {
+        let mut solids = seq.scene.solids();
+        let mut centres: Vec<Vec3> = seq.scene.objects.iter().map(|o| o.centre_m()).collect();
+        if let Some(m) = seq.carried(frame) {
+            let label = scene::object_label(seq.approached_index);
+            for s in solids.iter_mut().filter(|s| s.label == label) {
+                s.pose = m.compose(&s.pose);
+            }
+            if let Some(c) = centres.get_mut(seq.approached_index) {
+                *c = m.transform_point(*c);
+            }
+        }
+        solids.extend(protocol::hand_solids(
+            pose,
+            seq.hand_occlusion(frame),
+            &self.intrinsics,
+        ));
+        (solids, centres)
     }
 
     /// Frame `frame` of a sequence drawn by [`Self::sequence`], named `frame_NNNN`.
@@ -189,31 +294,62 @@ impl ApproachSpec {
             frame as u64,
         );
         let mut rng = Rng::new(seed);
-        let mut f = render_frame(
+        let (solids, centres) = self.solids(seq, frame, pose);
+        let mut f = render_solids(
             format!("frame_{frame:04}"),
             seed,
             &seq.scene,
+            &solids,
+            &centres,
             pose,
             &self.intrinsics,
             &self.sensor,
             self.min_visible_px,
             &mut rng,
         )?;
-        let o = &seq.scene.objects[seq.approached_index];
-        let c = pose.inverse().transform_point(o.centre_m());
+        let camera_from_world = pose.inverse();
+        let in_camera: Vec<Vec3> = centres
+            .iter()
+            .map(|&c| camera_from_world.transform_point(c))
+            .collect();
+        // The object the distance is measured to: the approached one, else the nearest.
+        let k = seq.approached().unwrap_or_else(|| {
+            (0..in_camera.len())
+                .min_by(|&a, &b| {
+                    geometry::norm(in_camera[a]).total_cmp(&geometry::norm(in_camera[b]))
+                })
+                .unwrap_or(seq.approached_index)
+        });
+        let c = in_camera
+            .get(k)
+            .copied()
+            .ok_or_else(|| error::invalid("approached_index", "an object of the scene", k))?;
         let dist_mm = geometry::norm(c) * 1000.0;
+        let phase = seq.phase(frame);
+        let time_s = seq
+            .times_s
+            .get(frame)
+            .copied()
+            .unwrap_or(frame as f64 / self.approach.fps);
         f.truth.sequence = Some(truth::SequenceTruth {
             sequence: self.sequence_name(index),
             frame_index: frame,
             frames: seq.poses.len(),
             fps: self.approach.fps,
-            time_s: seq.times_s[frame],
-            approached_index: seq.approached_index,
-            approached_name: o.spec.name.to_string(),
+            time_s,
+            approached_index: k,
+            approached_name: seq.scene.objects[k].spec.name.to_string(),
             camera_to_object_mm: dist_mm,
             object_z_mm: c[2] * 1000.0,
             grasp_range_mm: self.approach.grasp_range_mm,
             within_grasp_range: dist_mm < self.approach.grasp_range_mm,
+            protocol: seq.protocol,
+            phase,
+            approached_object: seq.approached(),
+            approached_label: seq.approached().map(scene::object_label),
+            grasp_expected: seq.protocol.grasp_expected(),
+            held: seq.carried(frame).is_some(),
+            hand_occlusion: seq.hand_occlusion(frame),
         });
         Ok(f)
     }

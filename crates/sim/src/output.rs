@@ -213,10 +213,16 @@ pub fn write_approach(
         scene: &'a crate::SceneConfig,
         approach: &'a crate::ApproachConfig,
         sequences: Vec<String>,
+        /// Frames of each sequence (the protocols other than `approach` vary in length).
+        sequence_frames: Vec<usize>,
     }
     let sequences: Vec<String> = (0..spec.approached.len())
         .map(|i| spec.sequence_name(i))
         .collect();
+    let seqs = (0..spec.approached.len())
+        .map(|i| spec.sequence(i))
+        .collect::<Result<Vec<_>, _>>()?;
+    let sequence_frames: Vec<usize> = seqs.iter().map(|s| s.poses.len()).collect();
     write_json(
         &dir.join("manifest.json"),
         &Manifest {
@@ -232,22 +238,31 @@ pub fn write_approach(
                 scene: &spec.scene,
                 approach: &spec.approach,
                 sequences: sequences.clone(),
+                sequence_frames: sequence_frames.clone(),
             },
         },
     )?;
-    let seqs = (0..spec.approached.len())
-        .map(|i| spec.sequence(i))
-        .collect::<Result<Vec<_>, _>>()?;
     for name in &sequences {
         let d = dir.join(name);
         fs::create_dir_all(&d).map_err(io_err(&d))?;
         write_intrinsics(&d, &spec.intrinsics, spec.sensor.depth_unit_m)?;
     }
-    let frames = spec.approach.frames;
-    let total = seqs.len() * frames;
+    // Job j is frame j − starts[s] of the sequence s whose range holds it.
+    let starts: Vec<usize> = sequence_frames
+        .iter()
+        .scan(0, |acc, &n| {
+            let s = *acc;
+            *acc += n;
+            Some(s)
+        })
+        .collect();
+    let total: usize = sequence_frames.iter().sum();
     parallel(total, threads, &|j| {
-        let (s, f) = (j / frames, j % frames);
-        write_frame(&dir.join(&sequences[s]), &spec.frame(s, &seqs[s], f)?)
+        let s = starts.partition_point(|&st| st <= j) - 1;
+        write_frame(
+            &dir.join(&sequences[s]),
+            &spec.frame(s, &seqs[s], j - starts[s])?,
+        )
     })?;
     Ok(Written { frames: total })
 }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::{Category, GraspType};
 use crate::geometry::{dot, Pose, Vec3};
+use crate::protocol::{Phase, Protocol};
 use crate::render::IdealFrame;
 use crate::scene::{Scene, LABEL_OBJECT0};
 
@@ -99,11 +100,13 @@ pub struct SequenceTruth {
     pub fps: f64,
     /// Time of this frame since the start, s.
     pub time_s: f64,
-    /// Index of the object the hand approaches.
+    /// Index of the object the hand approaches (`pass-by`, `rest`, which approach none: the
+    /// object nearest the camera in this frame, the one `camera_to_object_mm` is measured to).
     pub approached_index: usize,
     /// Its name.
     pub approached_name: String,
-    /// True distance from the camera centre to the approached object's geometric centre, mm.
+    /// True distance from the camera centre to the approached object's geometric centre, mm
+    /// (`pass-by`, `rest`: to the nearest object's, which `approached_index` then names).
     pub camera_to_object_mm: f64,
     /// z of that centre in the camera frame, mm.
     pub object_z_mm: f64,
@@ -111,6 +114,32 @@ pub struct SequenceTruth {
     pub grasp_range_mm: f64,
     /// `camera_to_object_mm < grasp_range_mm`.
     pub within_grasp_range: bool,
+    /// The protocol of the sequence (`approach` for files written before protocols existed).
+    #[serde(default)]
+    pub protocol: Protocol,
+    /// What the hand is doing in this frame.
+    #[serde(default = "default_phase")]
+    pub phase: Phase,
+    /// Index in `objects` of the object the hand approaches; `null` for `pass-by` and `rest`.
+    #[serde(default)]
+    pub approached_object: Option<usize>,
+    /// Its label (10 + k); `null` for `pass-by` and `rest`.
+    #[serde(default)]
+    pub approached_label: Option<u16>,
+    /// Whether a grasp is expected in this sequence: true only for the `grasp` protocol
+    /// (`approach` sequences stop short of contact and are scored for neither).
+    #[serde(default)]
+    pub grasp_expected: bool,
+    /// The approached object is in the hand (moves with the camera) in this frame.
+    #[serde(default)]
+    pub held: bool,
+    /// Fraction of the image height, from the bottom, covered by the fingers.
+    #[serde(default)]
+    pub hand_occlusion: f64,
+}
+
+fn default_phase() -> Phase {
+    Phase::Approach
 }
 
 /// Ground truth of one frame (written as `NAME_gt.json`).
@@ -165,12 +194,15 @@ fn target_of(objects: &[ObjectTruth], key: impl Fn(Vec3) -> f64) -> Option<Targe
         })
 }
 
-/// Computes the ground truth of a frame from its ideal render and the measured labels.
+/// Computes the ground truth of a frame from its ideal render and the measured labels;
+/// `centres_m` are the objects' centres in this frame (world frame, m, one per object of
+/// `scene`: where the scene placed them, or where the hand holds one).
 #[allow(clippy::too_many_arguments)]
 pub fn ground_truth(
     frame: String,
     seed: u64,
     scene: &Scene,
+    centres_m: &[Vec3],
     world_from_camera: &Pose,
     intr: &Intrinsics,
     ideal: &IdealFrame,
@@ -224,7 +256,10 @@ pub fn ground_truth(
                 let c = count[k] as f64;
                 [sum[k][0] / c, sum[k][1] / c, sum[k][2] / c]
             }),
-            centre_mm: to_camera_mm(&camera_from_world, o.centre_m()),
+            centre_mm: to_camera_mm(
+                &camera_from_world,
+                centres_m.get(k).copied().unwrap_or_else(|| o.centre_m()),
+            ),
             eligible: count[k] >= min_visible_px.max(1),
         })
         .collect();

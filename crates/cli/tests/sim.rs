@@ -328,3 +328,171 @@ fn fixture_approach_args(out: &Path) -> Vec<&str> {
         "--no-noise",
     ]
 }
+
+#[test]
+fn grasp_protocol_sequence_has_its_phases_and_truth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("grasp");
+    let args = |out: &Path| {
+        exograsp(&[
+            "sim",
+            "approach",
+            "--out",
+            out.to_str().unwrap(),
+            "--protocol",
+            "grasp",
+            "--object",
+            "cup",
+            "--distractors",
+            "2..3",
+            "--approached-not-nearest",
+            "--reach-s",
+            "2",
+            "--hold-s",
+            "1",
+            "--palm-down-s",
+            "1..1.5",
+            "--width",
+            "96",
+            "--height",
+            "72",
+            "--min-visible-px",
+            "20",
+            "--seed",
+            "7",
+        ])
+    };
+    let o = args(&out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let manifest = read_json(&out.join("manifest.json"));
+    let cfg = &manifest["config"]["approach"];
+    assert_eq!(cfg["protocol"], "grasp");
+    assert_eq!(cfg["approached_not_nearest"], true);
+    assert_eq!(
+        cfg["timing"]["hold_s"],
+        serde_json::json!({"min": 1.0, "max": 1.0})
+    );
+    assert_eq!(cfg["timing"]["pronation_deg"], 180.0);
+    let frames = manifest["config"]["sequence_frames"][0].as_u64().unwrap() as usize;
+    let dir = out.join("seq_000_cup");
+    let mut phases = Vec::new();
+    let mut dist = Vec::new();
+    for i in 0..frames {
+        let gt = read_json(&dir.join(format!("frame_{i:04}_gt.json")));
+        let s = &gt["sequence"];
+        assert_eq!(s["protocol"], "grasp");
+        assert_eq!(s["grasp_expected"], true);
+        assert_eq!(s["frames"].as_u64().unwrap() as usize, frames);
+        let k = s["approached_object"].as_u64().unwrap();
+        assert_eq!(gt["objects"][k as usize]["name"], "cup");
+        assert_eq!(s["approached_label"].as_u64().unwrap(), 10 + k);
+        if i == 0 {
+            // Not the nearest at the start: eq. 14's target is another object.
+            assert_ne!(gt["target"]["index"].as_u64(), Some(k), "{}", gt["target"]);
+            assert!(gt["target"].is_object());
+        }
+        let phase = s["phase"].as_str().unwrap().to_string();
+        assert_eq!(
+            s["held"],
+            matches!(phase.as_str(), "hold" | "lift_pronate" | "palm_down")
+        );
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
+        dist.push(s["camera_to_object_mm"].as_f64().unwrap());
+    }
+    assert_eq!(
+        phases,
+        [
+            "approach",
+            "contact",
+            "hold",
+            "lift_pronate",
+            "palm_down",
+            "release"
+        ]
+    );
+    // 2 s reach + 0.5–1 s contact + 1 s hold + ~1 s lift + 1–1.5 s palm-down + 1 s release.
+    assert!((65..=76).contains(&frames), "{frames} frames");
+    assert!(dist[0] > 650.0, "{dist:?}");
+    assert!(dist.iter().copied().fold(f64::INFINITY, f64::min) <= 130.0);
+    // Same seed, same files.
+    let again = tmp.path().join("again");
+    assert!(args(&again).status.success());
+    assert_eq!(tree(&out), tree(&again));
+}
+
+#[test]
+fn no_grasp_protocols_name_no_approached_object_or_pull_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (protocol, approached) in [("withdraw", true), ("pass-by", false), ("rest", false)] {
+        let out = tmp.path().join(protocol);
+        let o = exograsp(&[
+            "sim",
+            "approach",
+            "--out",
+            out.to_str().unwrap(),
+            "--protocol",
+            protocol,
+            "--object",
+            "apple",
+            "--distractors",
+            "1",
+            "--rest-s",
+            "2",
+            "--width",
+            "64",
+            "--height",
+            "48",
+        ]);
+        assert!(o.status.success(), "{protocol}: {}", stderr(&o));
+        let gt = read_json(&out.join("seq_000_apple/frame_0003_gt.json"));
+        let s = &gt["sequence"];
+        assert_eq!(s["grasp_expected"], false, "{protocol}");
+        assert_eq!(s["approached_object"].is_null(), !approached, "{protocol}");
+        let d = s["camera_to_object_mm"].as_f64().unwrap();
+        assert!(d > 250.0, "{protocol}: {d} mm");
+    }
+}
+
+#[test]
+fn bad_protocol_options_name_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("x");
+    let out = out.to_str().unwrap();
+    let base = [
+        "sim", "approach", "--out", out, "--width", "64", "--height", "48",
+    ];
+    let cases: [(&[&str], &str); 7] = [
+        (&["--protocol", "hover"], "--protocol"),
+        (&["--protocol", "grasp", "--hold-s", "-1"], "--hold-s"),
+        (&["--protocol", "grasp", "--reach-s", "6..4"], "min <= max"),
+        (&["--protocol", "grasp", "--lift-s", "x"], "--lift-s"),
+        (&["--protocol", "grasp", "--frames", "50"], "--frames"),
+        (
+            &["--protocol", "grasp", "--approached-not-nearest"],
+            "--approached-not-nearest",
+        ),
+        (
+            &[
+                "--protocol",
+                "rest",
+                "--distractors",
+                "2",
+                "--approached-not-nearest",
+            ],
+            "--approached-not-nearest",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = exograsp(&args);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        assert!(stderr(&o).contains(expected), "{extra:?}: {}", stderr(&o));
+    }
+    assert!(
+        !tmp.path().join("x").exists(),
+        "nothing written on bad input"
+    );
+}

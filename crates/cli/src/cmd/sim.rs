@@ -6,9 +6,10 @@ use std::time::Instant;
 
 use anyhow::Context;
 use exograsp_sim::catalogue::{object_by_name, object_set, parse_object_list};
+use exograsp_sim::scene::Range;
 use exograsp_sim::{
-    d415_intrinsics, output, ApproachConfig, ApproachSpec, ObjectSpec, SceneConfig, ScenesSpec,
-    SensorModel,
+    d415_intrinsics, output, ApproachConfig, ApproachSpec, ObjectSpec, Protocol, ProtocolConfig,
+    SceneConfig, ScenesSpec, SensorModel, SimError,
 };
 
 /// Subcommands.
@@ -17,9 +18,10 @@ pub enum Command {
     /// Single seeded tabletop scenes: NAME_depth.png (u16 mm), NAME_label.png (0 none, 1 table,
     /// 2 floor/background, 10+k object k), NAME_gt.json, plus intrinsics.json and manifest.json.
     Scenes(ScenesArgs),
-    /// Approach sequences (the RSR protocol): a wrist camera moving toward one object with hand
-    /// tremor, one directory per sequence.
-    Approach(ApproachArgs),
+    /// Approach sequences: a wrist camera moving toward one object with hand tremor, one
+    /// directory per sequence — the RSR approach (default), the whole grasp protocol
+    /// (--protocol grasp), or reaches that must not end in a grasp (withdraw, pass-by, rest).
+    Approach(Box<ApproachArgs>),
     /// List the 15 objects with sizes, grasp types and seen/unseen category.
     Objects,
 }
@@ -97,33 +99,133 @@ pub struct ApproachArgs {
     /// Sequences per approached object.
     #[arg(long, default_value_t = 1)]
     sequences: usize,
-    /// Frames per sequence.
-    #[arg(long, default_value_t = 100)]
-    frames: usize,
+    /// What the hand does: `approach` (the RSR protocol: 100 frames ending 0.25–0.35 m from the
+    /// object), `grasp` (the paper's whole protocol, Section III-D: approach to contact at
+    /// ~12 cm, hold 3 s, lift ~15 cm while pronating 180° over ~1 s, hold 3 s palm-down,
+    /// release), `withdraw` (reach to 25–35 cm, pull back beyond 60 cm), `pass-by` (a sweep
+    /// across the table at grasp height, never stopping), `rest` (a still hand 25–40 cm from
+    /// the objects). Every frame's truth has the phase, the approached object and whether a
+    /// grasp is expected.
+    #[arg(long, default_value = "approach", value_name = "KIND", value_parser = parse_protocol)]
+    protocol: Protocol,
+    /// Frames per sequence of `--protocol approach` [default: 100]; the other protocols' length
+    /// follows from their durations.
+    #[arg(long)]
+    frames: Option<usize>,
     /// Frame rate, Hz.
     #[arg(long, default_value_t = 10.0)]
     fps: f64,
-    /// The object to approach (default: every object of --objects / --object-set in turn).
+    /// The object to approach (default: every object of --objects / --object-set in turn;
+    /// pass-by and rest draw the table around it).
     #[arg(long)]
     object: Option<String>,
-    /// Grasp range τ of eq. 15, mm: every approach ends closer than this.
+    /// Grasp range τ of eq. 15, mm: every `approach` sequence ends closer than this.
     #[arg(long, default_value_t = 400.0)]
     grasp_range_mm: f64,
-    /// Other objects on the table, N or MIN-MAX (drawn per sequence from --objects / --object-set).
-    /// Default 0: the paper's RSR protocol (one object handed to the participant at a time);
-    /// e.g. 1-4 for a harder, cluttered variant.
-    #[arg(long, default_value = "0", value_name = "N|MIN-MAX", value_parser = parse_distractors)]
+    /// Other objects on the table, N, MIN-MAX or MIN..MAX (drawn per sequence from --objects /
+    /// --object-set). Default 0: the paper's protocol (one object handed to the participant at
+    /// a time); e.g. 2..4 for clutter.
+    #[arg(long, default_value = "0", value_name = "N|MIN..MAX", value_parser = parse_distractors)]
     distractors: (usize, usize),
+    /// In the first frame the approached object is not the nearest (eq. 14's target is a
+    /// distractor): the hand starts from behind a nearer object. Needs --distractors >= 1.
+    #[arg(long)]
+    approached_not_nearest: bool,
+    /// Reach duration of grasp / withdraw, s (S or MIN..MAX) [default: 4..7].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    reach_s: Option<Range>,
+    /// Time at contact while the fingers close, s [default: 0.5..1].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    contact_s: Option<Range>,
+    /// Camera → object-centre distance at contact, m [default: 0.11..0.13].
+    #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    contact_distance_m: Option<Range>,
+    /// Hold before the lift, s [default: 3].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    hold_s: Option<Range>,
+    /// Lift with pronation, s [default: 0.8..1.2].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    lift_s: Option<Range>,
+    /// Height of the lift, m [default: 0.13..0.17].
+    #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    lift_m: Option<Range>,
+    /// Hold palm-down, s [default: 3].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    palm_down_s: Option<Range>,
+    /// Release (the hand opens), s [default: 1].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    release_s: Option<Range>,
+    /// Pull-back of a withdraw, s [default: 1.5..3].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    withdraw_s: Option<Range>,
+    /// Duration of a rest, s [default: 4..8].
+    #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    rest_s: Option<Range>,
 }
 
-/// Parses `N` or `MIN-MAX`.
+/// Parses `--protocol`.
+fn parse_protocol(s: &str) -> Result<Protocol, String> {
+    s.parse::<Protocol>().map_err(|e| e.to_string())
+}
+
+/// Parses `X` or `MIN..MAX` (numbers; ranges are checked by the protocol's validation).
+fn parse_range(s: &str) -> Result<Range, String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("expected a number or MIN..MAX, got `{s}`"))
+    };
+    match s.split_once("..") {
+        Some((a, b)) => Ok(Range::new(num(a)?, num(b)?)),
+        None => {
+            let x = num(s)?;
+            Ok(Range::new(x, x))
+        }
+    }
+}
+
+/// The command-line flag of an [`ApproachConfig`] field, where there is one.
+fn approach_flag(field: &str) -> Option<&'static str> {
+    Some(match field {
+        "frames" => "--frames",
+        "fps" => "--fps",
+        "grasp_range_mm" | "end_distance_m" => "--grasp-range-mm",
+        "distractors" => "--distractors",
+        "approached_not_nearest" => "--approached-not-nearest",
+        "protocol" => "--protocol",
+        "reach_s" => "--reach-s",
+        "contact_s" => "--contact-s",
+        "contact_distance_m" => "--contact-distance-m",
+        "hold_s" => "--hold-s",
+        "lift_s" => "--lift-s",
+        "lift_m" => "--lift-m",
+        "palm_down_s" => "--palm-down-s",
+        "release_s" => "--release-s",
+        "withdraw_s" => "--withdraw-s",
+        "rest_s" => "--rest-s",
+        _ => return None,
+    })
+}
+
+/// An approach-option error, prefixed with the flag it concerns (other errors unchanged).
+fn approach_error(e: SimError) -> anyhow::Error {
+    match &e {
+        SimError::InvalidParameter { field, .. } => match approach_flag(field) {
+            Some(flag) => anyhow::anyhow!("{flag}: {e}"),
+            None => anyhow::anyhow!("approach options: {e}"),
+        },
+        _ => e.into(),
+    }
+}
+
+/// Parses `N`, `MIN-MAX` or `MIN..MAX`.
 fn parse_distractors(s: &str) -> Result<(usize, usize), String> {
     let num = |t: &str| {
         t.trim()
             .parse::<usize>()
-            .map_err(|_| format!("expected N or MIN-MAX (whole numbers), got `{s}`"))
+            .map_err(|_| format!("expected N or MIN..MAX (whole numbers), got `{s}`"))
     };
-    let (lo, hi) = match s.split_once('-') {
+    let (lo, hi) = match s.split_once("..").or_else(|| s.split_once('-')) {
         Some((a, b)) => (num(a)?, num(b)?),
         None => {
             let n = num(s)?;
@@ -146,7 +248,7 @@ fn min_visible_px(c: &Common) -> usize {
 pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Scenes(a) => scenes(a),
-        Command::Approach(a) => approach(a),
+        Command::Approach(a) => approach(*a),
         Command::Objects => {
             objects();
             Ok(ExitCode::SUCCESS)
@@ -250,16 +352,38 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         min_objects: 1,
         ..SceneConfig::default()
     };
+    if a.frames.is_some() && a.protocol != Protocol::Approach {
+        anyhow::bail!(
+            "--frames: applies to --protocol approach only; a {} sequence's length follows from \
+             its durations (--reach-s, --hold-s, ...) and --fps",
+            a.protocol
+        );
+    }
+    let d = ProtocolConfig::default();
+    let timing = ProtocolConfig {
+        reach_s: a.reach_s.unwrap_or(d.reach_s),
+        contact_s: a.contact_s.unwrap_or(d.contact_s),
+        contact_distance_m: a.contact_distance_m.unwrap_or(d.contact_distance_m),
+        hold_s: a.hold_s.unwrap_or(d.hold_s),
+        lift_s: a.lift_s.unwrap_or(d.lift_s),
+        lift_m: a.lift_m.unwrap_or(d.lift_m),
+        palm_down_s: a.palm_down_s.unwrap_or(d.palm_down_s),
+        release_s: a.release_s.unwrap_or(d.release_s),
+        withdraw_s: a.withdraw_s.unwrap_or(d.withdraw_s),
+        rest_s: a.rest_s.unwrap_or(d.rest_s),
+        ..d
+    };
     let approach = ApproachConfig {
-        frames: a.frames,
+        protocol: a.protocol,
+        timing,
+        approached_not_nearest: a.approached_not_nearest,
+        frames: a.frames.unwrap_or(ApproachConfig::default().frames),
         fps: a.fps,
         grasp_range_mm: a.grasp_range_mm,
         distractors: a.distractors,
         ..ApproachConfig::default()
     };
-    approach
-        .validate()
-        .context("approach options (--frames, --fps, --grasp-range-mm, --distractors)")?;
+    approach.validate().map_err(approach_error)?;
     let spec = ApproachSpec {
         scene: SceneConfig {
             wall: c.wall,
@@ -275,10 +399,11 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
     let threads = threads(c)?;
     output::prepare_output_dir(&c.out, c.force)?;
     let start = Instant::now();
-    let w = output::write_approach(&c.out, &spec, threads)?;
+    let w = output::write_approach(&c.out, &spec, threads).map_err(approach_error)?;
     eprintln!(
-        "exograsp sim approach: wrote {} sequences, {} frames to {} in {:.2} s",
+        "exograsp sim approach: wrote {} {} sequences, {} frames to {} in {:.2} s",
         spec.approached.len(),
+        a.protocol,
         w.frames,
         c.out.display(),
         start.elapsed().as_secs_f64()

@@ -1,8 +1,13 @@
 //! Frames per second of the scene generator: ray casting + sensor model of a 640×480 scene, and
-//! the same with writing the two PNGs and the ground-truth JSON.
+//! the same with writing the two PNGs and the ground-truth JSON; frames of an `approach` and of
+//! a whole `grasp` sequence (3 distractors) rendered live by `ApproachSource`.
 
 use exograsp_core::DetectConfig;
-use exograsp_sim::{d415_intrinsics, min_target_px, output, SceneConfig, ScenesSpec, SensorModel};
+use exograsp_io::source::DepthSource;
+use exograsp_sim::{
+    d415_intrinsics, min_target_px, object_by_name, output, ApproachConfig, ApproachSource,
+    ApproachSpec, Protocol, SceneConfig, ScenesSpec, SensorModel,
+};
 
 fn main() {
     divan::main();
@@ -65,4 +70,49 @@ fn sensor_only_640x480(bencher: divan::Bencher) {
             .apply(&ideal, &spec.intrinsics, &mut rng)
             .expect("sensor")
     });
+}
+
+fn approach_source(protocol: Protocol) -> ApproachSource {
+    let spec = ApproachSpec {
+        scene: SceneConfig {
+            min_objects: 1,
+            ..SceneConfig::default()
+        },
+        approach: ApproachConfig {
+            protocol,
+            distractors: (3, 3),
+            ..ApproachConfig::default()
+        },
+        sensor: SensorModel::d415(),
+        intrinsics: d415_intrinsics(640, 480).expect("valid size"),
+        min_visible_px: min_target_px(&DetectConfig::default()),
+        seed: 1,
+        approached: vec![object_by_name("cup").expect("cup")],
+    };
+    ApproachSource::new(spec, 0).expect("sequence")
+}
+
+/// Every frame of a sequence in turn, rendered live (trajectory drawn once), 640×480.
+fn bench_sequence(bencher: divan::Bencher, protocol: Protocol) {
+    let mut src = approach_source(protocol);
+    bencher.bench_local(|| match src.next_frame().expect("frame") {
+        Some(f) => f,
+        None => {
+            src = approach_source(protocol);
+            src.next_frame().expect("frame").expect("a first frame")
+        }
+    });
+}
+
+/// A frame of the RSR approach (`--protocol approach`, 3 distractors).
+#[divan::bench(sample_count = 20, sample_size = 10)]
+fn approach_sequence_frame_640x480(bencher: divan::Bencher) {
+    bench_sequence(bencher, Protocol::Approach);
+}
+
+/// A frame of the whole grasp protocol (`--protocol grasp`, 3 distractors: contact, the held
+/// object moving with the camera, the fingers in view).
+#[divan::bench(sample_count = 20, sample_size = 10)]
+fn grasp_sequence_frame_640x480(bencher: divan::Bencher) {
+    bench_sequence(bencher, Protocol::Grasp);
 }

@@ -250,6 +250,28 @@ impl ApproachSequence {
             .flatten()
     }
 
+    /// Whether the camera centre stays clear of every object in every frame: at least
+    /// [`crate::protocol::contact_clearance_m`] from its centre (less 5 mm for the tremor),
+    /// the approached object where the hand carries it.
+    pub fn camera_clear(&self) -> bool {
+        let clearance: Vec<f64> = self
+            .scene
+            .objects
+            .iter()
+            .map(|o| crate::protocol::contact_clearance_m(o) - 0.005)
+            .collect();
+        self.poses.iter().enumerate().all(|(i, pose)| {
+            let carried = self.carried(i);
+            self.scene.objects.iter().enumerate().all(|(k, o)| {
+                let c = match carried {
+                    Some(m) if k == self.approached_index => m.transform_point(o.centre_m()),
+                    _ => o.centre_m(),
+                };
+                crate::geometry::norm(crate::geometry::sub(pose.translation_m, c)) >= clearance[k]
+            })
+        })
+    }
+
     /// Fraction of the image height the fingers cover in frame `i`.
     pub fn hand_occlusion(&self, i: usize) -> f64 {
         self.hand_occlusion

@@ -151,8 +151,8 @@ pub struct ScenesSpec {
     pub seed: u64,
 }
 
-/// Draws [`ApproachSpec::sequence`] makes at most for `approached_not_nearest`.
-pub const NOT_NEAREST_ATTEMPTS: usize = 200;
+/// Draws [`ApproachSpec::sequence`] makes at most for an acceptable sequence.
+pub const SEQUENCE_ATTEMPTS: usize = 200;
 
 /// Stream ids of [`frame_seed`].
 const STREAM_SCENE: u64 = 1;
@@ -204,29 +204,45 @@ impl ApproachSpec {
         format!("seq_{index:03}_{name}")
     }
 
-    /// Sequence `index` (its scene and trajectory). With `approached_not_nearest` the draw is
-    /// repeated (from the same seeded stream) until the approached object is not the eq. 14
-    /// target of the first frame — another object is — up to [`NOT_NEAREST_ATTEMPTS`] times.
+    /// Sequence `index` (its scene and trajectory). The draw is repeated (from the same seeded
+    /// stream, up to [`SEQUENCE_ATTEMPTS`] times) until it is acceptable: with
+    /// `approached_not_nearest`, the approached object is not the eq. 14 target of the first
+    /// frame — another object is; for the protocols other than `approach`, the camera keeps
+    /// clear of every object ([`ApproachSequence::camera_clear`]). A default `approach`
+    /// sequence is the first draw, as it always was.
     pub fn sequence(&self, index: usize) -> Result<ApproachSequence, SimError> {
         let o = self.approached.get(index).ok_or_else(|| {
             error::invalid("sequence", "an index below the number of sequences", index)
         })?;
         let mut rng = Rng::new(frame_seed(self.seed, STREAM_SEQUENCE, index as u64));
-        if !self.approach.approached_not_nearest {
+        let not_nearest = self.approach.approached_not_nearest;
+        let check_clear = self.approach.protocol != Protocol::Approach;
+        if !not_nearest && !check_clear {
             return approach_sequence(o, &self.scene, &self.approach, &mut rng);
         }
-        for _ in 0..NOT_NEAREST_ATTEMPTS {
+        for _ in 0..SEQUENCE_ATTEMPTS {
             let seq = approach_sequence(o, &self.scene, &self.approach, &mut rng)?;
-            let target = self.start_target(&seq)?;
-            if target.is_some_and(|t| t != seq.approached_index) {
-                return Ok(seq);
+            if check_clear && !seq.camera_clear() {
+                continue;
             }
+            if not_nearest {
+                let target = self.start_target(&seq)?;
+                if target.is_none_or(|t| t == seq.approached_index) {
+                    continue;
+                }
+            }
+            return Ok(seq);
         }
         Err(error::invalid(
-            "approached_not_nearest",
-            "an arrangement in which another object is nearer at the start (more distractors \
-             or a larger image may help)",
-            format!("none in {NOT_NEAREST_ATTEMPTS} draws"),
+            if not_nearest {
+                "approached_not_nearest"
+            } else {
+                "distractors"
+            },
+            "an arrangement in which the camera keeps clear of the objects (and, with \
+             approached_not_nearest, another object is nearer at the start); fewer distractors \
+             or a larger image may help",
+            format!("none in {SEQUENCE_ATTEMPTS} draws"),
         ))
     }
 

@@ -1149,6 +1149,23 @@ mod tests {
             assert!((3..=5).contains(&seq.scene.objects.len()));
             let st = f.truth.sequence.unwrap();
             assert_eq!(st.approached_object, Some(seq.approached_index));
+            // The hand reaches past the nearer objects without going through them.
+            if protocol != Protocol::Approach {
+                assert!(seq.camera_clear(), "seed {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn clutter_of_3_to_5_objects_draws_for_every_object() {
+        for (n, o) in crate::CATALOGUE.iter().enumerate() {
+            for (seed, protocol) in [(0, Protocol::Grasp), (1, Protocol::Withdraw)] {
+                let mut s = spec(protocol, o.name, 1000 + 2 * n as u64 + seed, (2, 4));
+                s.approach.approached_not_nearest = true;
+                let seq = s.sequence(0).unwrap_or_else(|e| panic!("{}: {e}", o.name));
+                assert!(seq.camera_clear());
+                assert!(s.start_target(&seq).unwrap().is_some());
+            }
         }
     }
 

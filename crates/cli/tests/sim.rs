@@ -352,6 +352,8 @@ fn grasp_protocol_sequence_has_its_phases_and_truth() {
             "1",
             "--palm-down-s",
             "1..1.5",
+            "--min-range-m",
+            "0.16",
             "--width",
             "96",
             "--height",
@@ -373,6 +375,7 @@ fn grasp_protocol_sequence_has_its_phases_and_truth() {
         serde_json::json!({"min": 1.0, "max": 1.0})
     );
     assert_eq!(cfg["timing"]["pronation_deg"], 180.0);
+    assert_eq!(manifest["sensor"]["min_range_m"], 0.16);
     let frames = manifest["config"]["sequence_frames"][0].as_u64().unwrap() as usize;
     let dir = out.join("seq_000_cup");
     let mut phases = Vec::new();
@@ -463,8 +466,9 @@ fn bad_protocol_options_name_the_flag() {
     let base = [
         "sim", "approach", "--out", out, "--width", "64", "--height", "48",
     ];
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["--protocol", "hover"], "--protocol"),
+        (&["--min-range-m", "-0.1"], "--min-range-m"),
         (&["--protocol", "grasp", "--hold-s", "-1"], "--hold-s"),
         (&["--protocol", "grasp", "--reach-s", "6..4"], "min <= max"),
         (&["--protocol", "grasp", "--lift-s", "x"], "--lift-s"),

@@ -58,6 +58,10 @@ pub struct Common {
     /// Add flying pixels at depth edges (probability per edge pixel).
     #[arg(long, value_name = "P")]
     flying_pixels: Option<f64>,
+    /// Nearest depth the sensor returns, m; nearer surfaces have no depth (0), as on a D400,
+    /// whose stereo search finds no match there. Default 0.2 (the paper's lower threshold).
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    min_range_m: Option<f64>,
     /// Add a wall behind the table.
     #[arg(long)]
     wall: bool,
@@ -287,8 +291,13 @@ fn sensor(c: &Common) -> anyhow::Result<SensorModel> {
     };
     if let Some(p) = c.flying_pixels {
         s.flying_pixel_probability = p;
+        s.validate().context("--flying-pixels")?;
     }
-    s.validate().context("--flying-pixels")?;
+    if let Some(m) = c.min_range_m {
+        s.min_range_m = m;
+        s.validate().context("--min-range-m")?;
+    }
+    s.validate().context("sensor options")?;
     Ok(s)
 }
 

@@ -2,7 +2,8 @@
 //!
 //! Scores the detector (Algorithm 1, `exograsp-core`) on labelled depth frames: whether it picks
 //! the true target (eq. 14), how well it finds the table plane and the objects, and the paper's
-//! Reconstruction Success Rate (eq. 16) on approach sequences.
+//! Reconstruction Success Rate (eq. 16) on approach sequences, and the whole closed loop on the
+//! paper's protocol ([`grasp`]: the object grasped, held and released; no unwanted closes).
 //!
 //! | module | what | I/O |
 //! |---|---|---|
@@ -11,6 +12,7 @@
 //! | [`truth_target`] | eq. 14 on the true segmentation (sets without a ground-truth JSON) | no |
 //! | [`aggregate`] | totals, per object, per seen/unseen group, timing | no |
 //! | [`rsr`] | keyframes and eq. 16 | no |
+//! | [`grasp`] | closed-loop grasp scoring: sequences through the run loop | reads sets |
 //! | [`evaluate`] | runs the detector over loaded frames and scores them | no |
 //! | [`report`] | readable tables | no |
 //! | [`loader`] | depth, label and ground-truth files of a set | yes |
@@ -22,6 +24,7 @@ pub mod aggregate;
 pub mod convention;
 pub mod error;
 pub mod evaluate;
+pub mod grasp;
 pub mod loader;
 pub mod report;
 pub mod rsr;

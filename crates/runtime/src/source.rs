@@ -21,7 +21,8 @@ use exograsp_io::folder::{FolderOptions, FolderSource};
 use exograsp_io::source::{DepthSource, Frame, SourceError, StreamStats};
 use exograsp_sim::catalogue::{object_by_name, object_set};
 use exograsp_sim::{
-    d415_intrinsics, ApproachConfig, ApproachSequence, ApproachSpec, SceneConfig, SensorModel,
+    d415_intrinsics, ApproachConfig, ApproachSource, ApproachSpec, GroundTruth, Phase, Protocol,
+    SceneConfig, SensorModel,
 };
 
 /// Default playback rate of frame folders and of the simulator, Hz (the paper's camera rate).
@@ -36,8 +37,31 @@ pub struct FrameTruth {
     pub target_z_mm: Option<f64>,
     /// The approached object.
     pub approached_name: String,
-    /// Camera → approached object's centre, mm.
+    /// Camera → approached object's centre, mm (`pass-by`, `rest`: the nearest object's).
     pub approached_distance_mm: f64,
+    /// The sequence's protocol.
+    pub protocol: Protocol,
+    /// What the hand does in this frame.
+    pub phase: Phase,
+    /// The frame's whole ground truth (objects in the camera frame, the table plane).
+    #[serde(skip)]
+    pub ground_truth: std::sync::Arc<GroundTruth>,
+}
+
+impl FrameTruth {
+    /// The summary of a frame's ground truth (`None` for a frame of no sequence).
+    pub fn of(gt: GroundTruth) -> Option<FrameTruth> {
+        let s = gt.sequence.as_ref()?;
+        Some(FrameTruth {
+            target_name: gt.target.as_ref().map(|t| t.name.clone()),
+            target_z_mm: gt.target.as_ref().map(|t| t.z_mm),
+            approached_name: s.approached_name.clone(),
+            approached_distance_mm: s.camera_to_object_mm,
+            protocol: s.protocol,
+            phase: s.phase,
+            ground_truth: std::sync::Arc::new(gt.clone()),
+        })
+    }
 }
 
 /// A frame of a [`Feed`] and when it is due.
@@ -73,6 +97,13 @@ pub struct SimSpec {
     /// `target.min_cluster_points` × `cloud.decimation`² (`exograsp_sim::min_target_px` of the
     /// run's own detector configuration).
     pub min_target_px: usize,
+    /// What the hand does (`approach`: the RSR approach; `grasp`: the paper's whole protocol;
+    /// `withdraw`, `pass-by`, `rest`).
+    pub protocol: Protocol,
+    /// Other objects on the table (min, max).
+    pub distractors: (usize, usize),
+    /// The approached object is not the nearest one at the start.
+    pub approached_not_nearest: bool,
 }
 
 impl Default for SimSpec {
@@ -86,6 +117,9 @@ impl Default for SimSpec {
             height: 480,
             dwell_s: 0.0,
             min_target_px: exograsp_sim::DEFAULT_MIN_VISIBLE_PX,
+            protocol: Protocol::Approach,
+            distractors: (0, 0),
+            approached_not_nearest: false,
         }
     }
 }
@@ -129,8 +163,12 @@ fn spec_error(spec: &str, message: String) -> SourceError {
 }
 
 const GRAMMAR: &str = "expected a frame folder (`dir:PATH` or PATH), `bag:FILE`, \
-     `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]`, \
-     `realsense[:SERIAL][?OPTIONS]` or `realsense-bag:FILE`";
+     `sim:approach[:OBJECT][?KEY=VALUE&…]`, `realsense[:SERIAL][?OPTIONS]` or \
+     `realsense-bag:FILE`";
+
+/// The simulator's keys, for messages.
+const SIM_KEYS: &str = "seed, frames, fps, size, dwell_s, protocol, distractors, \
+     approached_not_nearest";
 
 impl SourceSpec {
     /// Parses a `--source` spec (see the module documentation); `sim` gives the simulator's
@@ -273,9 +311,29 @@ impl SourceSpec {
         match self {
             SourceSpec::Folder { dir, .. } => format!("dir:{}", dir.display()),
             SourceSpec::Recording(s) => s.clone(),
+            SourceSpec::Sim(s) if s.protocol == Protocol::Approach && s.distractors == (0, 0) => {
+                format!(
+                    "sim:approach:{} (seed {}, {} frames + {} s dwell at {} fps, {}x{})",
+                    s.object, s.seed, s.frames, s.dwell_s, s.fps, s.width, s.height
+                )
+            }
             SourceSpec::Sim(s) => format!(
-                "sim:approach:{} (seed {}, {} frames + {} s dwell at {} fps, {}x{})",
-                s.object, s.seed, s.frames, s.dwell_s, s.fps, s.width, s.height
+                "sim:approach:{} ({} protocol, {}..{} distractors{}, seed {}, + {} s dwell at {} \
+                 fps, {}x{})",
+                s.object,
+                s.protocol,
+                s.distractors.0,
+                s.distractors.1,
+                if s.approached_not_nearest {
+                    ", approached not nearest"
+                } else {
+                    ""
+                },
+                s.seed,
+                s.dwell_s,
+                s.fps,
+                s.width,
+                s.height
             ),
         }
     }
@@ -295,7 +353,7 @@ fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, Sour
             spec,
             format!(
                 "unknown simulator source `{kind}`; expected \
-                 `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]`"
+                 `sim:approach[:OBJECT][?KEY=VALUE&…]` (keys: {SIM_KEYS})"
             ),
         ));
     }
@@ -335,10 +393,26 @@ fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, Sour
                     .filter(|f: &f64| f.is_finite() && *f >= 0.0)
                     .ok_or_else(|| bad("a number of seconds >= 0"))?
             }
+            "protocol" => {
+                s.protocol = value
+                    .parse()
+                    .map_err(|e: exograsp_sim::SimError| spec_error(spec, format!("{key}: {e}")))?
+            }
+            "distractors" => {
+                s.distractors = exograsp_sim::parse_count_range(value)
+                    .map_err(|e| spec_error(spec, format!("{key}: {e}")))?
+            }
+            "approached_not_nearest" => {
+                s.approached_not_nearest = match value {
+                    "1" | "true" | "yes" => true,
+                    "0" | "false" | "no" => false,
+                    _ => return Err(bad("true or false")),
+                }
+            }
             _ => {
                 return Err(spec_error(
                     spec,
-                    format!("unknown key `{key}`; expected seed, frames, fps, size or dwell_s"),
+                    format!("unknown key `{key}`; expected {SIM_KEYS}"),
                 ))
             }
         }
@@ -346,14 +420,15 @@ fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, Sour
     Ok(s)
 }
 
-/// An approach sequence rendered frame by frame as a [`DepthSource`]; the ground truth of the
-/// last frame returned is [`SimSource::last_truth`].
+/// The simulator as a source: an approach sequence rendered frame by frame
+/// ([`exograsp_sim::ApproachSource`]), optionally followed by a dwell at the last pose; the
+/// ground truth of the last frame returned is [`SimSource::last_truth`].
 pub struct SimSource {
-    spec: ApproachSpec,
-    seq: ApproachSequence,
-    next: usize,
+    inner: ApproachSource,
     fps: f64,
-    name: String,
+    /// Frames still to give after the sequence (the dwell), and the last frame to repeat.
+    dwell_left: usize,
+    last: Option<(Frame, GroundTruth)>,
     truth: Option<FrameTruth>,
 }
 
@@ -370,11 +445,14 @@ impl SimSource {
         let approach = ApproachConfig {
             frames: s.frames,
             fps: s.fps,
+            protocol: s.protocol,
+            distractors: s.distractors,
+            approached_not_nearest: s.approached_not_nearest,
             ..ApproachConfig::default()
         };
         approach
             .validate()
-            .map_err(|e| fail(format!("simulated approach (frames, fps): {e}")))?;
+            .map_err(|e| fail(format!("simulated approach: {e}")))?;
         if !(s.dwell_s.is_finite() && s.dwell_s >= 0.0) {
             return Err(fail(format!(
                 "dwell: expected a finite number of seconds >= 0, got {}",
@@ -395,21 +473,12 @@ impl SimSource {
             seed: s.seed,
             approached: vec![object],
         };
-        let mut seq = spec.sequence(0).map_err(|e| fail(e.to_string()))?;
-        // Dwell: the camera stays at the final pose (the user holds the object).
-        let dwell = (s.dwell_s * s.fps).round() as usize;
-        if let (Some(&pose), Some(&t_last)) = (seq.poses.last(), seq.times_s.last()) {
-            for k in 1..=dwell {
-                seq.poses.push(pose);
-                seq.times_s.push(t_last + k as f64 / s.fps);
-            }
-        }
+        let inner = ApproachSource::new(spec, 0).map_err(|e| fail(e.to_string()))?;
         Ok(Self {
-            name: spec.sequence_name(0),
-            spec,
-            seq,
-            next: 0,
+            inner,
             fps: s.fps,
+            dwell_left: (s.dwell_s * s.fps).round() as usize,
+            last: None,
             truth: None,
         })
     }
@@ -422,31 +491,30 @@ impl SimSource {
 
 impl DepthSource for SimSource {
     fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
-        let i = self.next;
         self.truth = None;
-        if i >= self.seq.poses.len() {
+        if let Some(f) = self.inner.next_frame()? {
+            let gt = self.inner.truth().cloned();
+            if let Some(gt) = &gt {
+                self.truth = FrameTruth::of(gt.clone());
+            }
+            if self.dwell_left > 0 {
+                self.last = gt.map(|gt| (f.clone(), gt));
+            }
+            return Ok(Some(f));
+        }
+        // Dwell: the camera stays at the final pose (the user holds the object); the last
+        // frame again, with new numbers and times.
+        let Some((last, gt)) = self.last.as_mut() else {
+            return Ok(None);
+        };
+        if self.dwell_left == 0 {
             return Ok(None);
         }
-        self.next += 1;
-        let origin = format!("sim:{}#{i}", self.name);
-        let f = self.spec.frame(0, &self.seq, i).map_err(|e| SourceError {
-            origin: origin.clone(),
-            message: e.to_string(),
-            recoverable: false,
-        })?;
-        self.truth = f.truth.sequence.as_ref().map(|s| FrameTruth {
-            target_name: f.truth.target.as_ref().map(|t| t.name.clone()),
-            target_z_mm: f.truth.target.as_ref().map(|t| t.z_mm),
-            approached_name: s.approached_name.clone(),
-            approached_distance_mm: s.camera_to_object_mm,
-        });
-        Ok(Some(Frame {
-            depth: f.depth,
-            intrinsics: self.spec.intrinsics,
-            frame_number: i as u64,
-            timestamp_s: i as f64 / self.fps,
-            origin,
-        }))
+        self.dwell_left -= 1;
+        last.frame_number += 1;
+        last.timestamp_s = last.frame_number as f64 / self.fps;
+        self.truth = FrameTruth::of(gt.clone());
+        Ok(Some(last.clone()))
     }
 
     fn nominal_fps(&self) -> Option<f64> {

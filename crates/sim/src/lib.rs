@@ -37,7 +37,7 @@ use exograsp_core::{DepthImage, Intrinsics};
 pub use approach::{approach_sequence, ApproachConfig, ApproachSequence};
 pub use catalogue::{object_by_name, object_set, Category, GraspType, ObjectSpec, CATALOGUE};
 pub use error::SimError;
-pub use protocol::{Phase, Protocol, ProtocolConfig};
+pub use protocol::{parse_count_range, Phase, Protocol, ProtocolConfig};
 pub use scene::{generate_scene, Scene, SceneConfig};
 pub use sensor::{d415_intrinsics, SensorModel};
 pub use source::ApproachSource;

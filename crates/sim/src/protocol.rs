@@ -58,6 +58,26 @@ pub enum Protocol {
     Rest,
 }
 
+/// Parses a count `N` or a range `MIN..MAX` of whole numbers (e.g. distractors: `3..5`).
+pub fn parse_count_range(s: &str) -> Result<(usize, usize), String> {
+    let num = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("expected N or MIN..MAX (whole numbers), got `{s}`"))
+    };
+    let (lo, hi) = match s.split_once("..").or_else(|| s.split_once('-')) {
+        Some((a, b)) => (num(a)?, num(b)?),
+        None => {
+            let n = num(s)?;
+            (n, n)
+        }
+    };
+    if lo > hi {
+        return Err(format!("MIN must not exceed MAX, got `{s}`"));
+    }
+    Ok((lo, hi))
+}
+
 impl Protocol {
     /// Every protocol, in documentation order.
     pub const ALL: [Protocol; 5] = [

@@ -59,6 +59,7 @@ fn prepared(a: &Args) -> anyhow::Result<Prepared> {
         height: 240,
         dwell_s: 5.0,
         min_target_px: exograsp_sim::min_target_px(&detect),
+        ..SimSpec::default()
     };
     let mut controller = ControllerConfig {
         start_armed: true,

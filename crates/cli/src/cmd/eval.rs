@@ -27,6 +27,47 @@ pub enum Command {
     /// Reconstruction Success Rate (eq. 16) over approach sequences: keyframes 0, 20, …, 80 of
     /// each sequence; mean ± sd for seen and unseen objects (the form of the paper's Table II).
     Rsr(RsrArgs),
+    /// The whole closed loop on approach sets (`sim approach --protocol grasp|withdraw|pass-by|
+    /// rest`): each sequence through detector, vision mode, supervisor and simulated glove in
+    /// simulated time; grasps of the approached object held to the release, and unwanted
+    /// closes, by protocol, object, seen/unseen and distractor count.
+    Grasp(GraspArgs),
+}
+
+/// `exograsp eval grasp`.
+#[derive(clap::Args)]
+pub struct GraspArgs {
+    /// Approach sets (`exograsp sim approach --out DIR`) or sequence directories.
+    #[arg(value_name = "SET", required = true)]
+    pub sets: Vec<PathBuf>,
+    /// Detector parameters (TOML, the sections of DetectConfig).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Override one detector parameter (repeatable; after --config).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Controller parameters (TOML, as for `exograsp run --control`).
+    #[arg(long, value_name = "FILE")]
+    pub control: Option<PathBuf>,
+    /// The system releases after holding this long, s (the protocol: hold 3 s, lift and
+    /// pronate ~1 s, hold palm-down 3 s).
+    #[arg(long, default_value_t = 7.0, value_name = "S")]
+    pub hold_s: f64,
+    /// A close is on the true object nearest the locked centroid within this distance, mm.
+    #[arg(long, default_value_t = 100.0, value_name = "MM")]
+    pub identity_gate_mm: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Write the report as JSON to this file (refuses to replace a file unless --overwrite).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Replace the --json file if it exists.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// What to print on stdout: a readable table, or the JSON report.
+    #[arg(long, default_value = "table", value_parser = ["table", "json"])]
+    pub format: String,
 }
 
 /// Options shared by both subcommands.
@@ -124,7 +165,74 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Accuracy(a) => accuracy(a),
         Command::Rsr(a) => rsr(a),
+        Command::Grasp(a) => grasp(a),
     }
+}
+
+fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
+    use exograsp_control::ControllerConfig;
+    use exograsp_eval::grasp::{evaluate_grasp, sequence_dirs, GraspEvalConfig};
+    if let (Some(p), false) = (&a.json, a.overwrite) {
+        anyhow::ensure!(
+            !p.exists(),
+            "--json {}: the file exists; pass --overwrite to replace it",
+            p.display()
+        );
+    }
+    anyhow::ensure!(
+        a.hold_s.is_finite() && a.hold_s > 0.0,
+        "--hold-s: expected a number of seconds > 0, got {}",
+        a.hold_s
+    );
+    anyhow::ensure!(
+        a.identity_gate_mm.is_finite() && a.identity_gate_mm > 0.0,
+        "--identity-gate-mm: expected a distance > 0, got {}",
+        a.identity_gate_mm
+    );
+    let detect = crate::cmd::detect::load_config(a.config.as_deref(), &a.set)?;
+    let mut controller = match &a.control {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading --control {}", p.display()))?;
+            ControllerConfig::from_toml_str(&text)
+                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?
+        }
+        None => ControllerConfig::default(),
+    };
+    // Unattended: armed as soon as the system is healthy, released by the hold time.
+    controller.start_armed = true;
+    controller.cycle.hold_time_s = Some(a.hold_s);
+    let dirs = sequence_dirs(&a.sets)?;
+    let threads = a.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    anyhow::ensure!(threads >= 1, "--threads: expected at least 1");
+    let cfg = GraspEvalConfig {
+        run: exograsp_runtime::RunOptions {
+            controller,
+            detect,
+            ..Default::default()
+        },
+        identity_gate_mm: a.identity_gate_mm,
+    };
+    let t0 = Instant::now();
+    let report = evaluate_grasp(&dirs, &cfg, threads)?;
+    let mut table = report.table();
+    table.push_str(&format!(
+        "
+{} sequences in {:.1} s ({} threads)\n",
+        dirs.len(),
+        t0.elapsed().as_secs_f64(),
+        threads
+    ));
+    emit_to(
+        a.json.as_deref(),
+        a.overwrite,
+        &a.format,
+        &serde_json::to_value(&report)?,
+        &table,
+    )?;
+    Ok(ExitCode::SUCCESS)
 }
 
 /// One configuration of a sweep: its label and its `--set`-style overrides.
@@ -224,10 +332,20 @@ fn check_json_target(c: &Common) -> anyhow::Result<()> {
 }
 
 fn emit(c: &Common, report: &Value, table: &str) -> anyhow::Result<()> {
-    if let Some(p) = &c.json {
+    emit_to(c.json.as_deref(), c.overwrite, &c.format, report, table)
+}
+
+fn emit_to(
+    json: Option<&std::path::Path>,
+    overwrite: bool,
+    format: &str,
+    report: &Value,
+    table: &str,
+) -> anyhow::Result<()> {
+    if let Some(p) = json {
         let mut bytes = serde_json::to_vec_pretty(report)?;
         bytes.push(b'\n');
-        let mode = if c.overwrite {
+        let mode = if overwrite {
             Overwrite::Allow
         } else {
             Overwrite::Refuse
@@ -236,7 +354,7 @@ fn emit(c: &Common, report: &Value, table: &str) -> anyhow::Result<()> {
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    if c.format == "json" {
+    if format == "json" {
         serde_json::to_writer_pretty(&mut out, report)?;
         out.write_all(b"\n")?;
     } else {

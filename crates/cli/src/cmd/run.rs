@@ -276,6 +276,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         height,
         dwell_s: a.sim_dwell_s,
         min_target_px: exograsp_sim::min_target_px(&detect),
+        ..SimSpec::default()
     };
     let source = match &a.source {
         Some(s) => Some(

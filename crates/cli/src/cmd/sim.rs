@@ -224,22 +224,7 @@ fn approach_error(e: SimError) -> anyhow::Error {
 
 /// Parses `N`, `MIN-MAX` or `MIN..MAX`.
 fn parse_distractors(s: &str) -> Result<(usize, usize), String> {
-    let num = |t: &str| {
-        t.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("expected N or MIN..MAX (whole numbers), got `{s}`"))
-    };
-    let (lo, hi) = match s.split_once("..").or_else(|| s.split_once('-')) {
-        Some((a, b)) => (num(a)?, num(b)?),
-        None => {
-            let n = num(s)?;
-            (n, n)
-        }
-    };
-    if lo > hi {
-        return Err(format!("MIN must not exceed MAX, got `{s}`"));
-    }
-    Ok((lo, hi))
+    exograsp_sim::parse_count_range(s)
 }
 
 /// `--min-visible-px`, defaulting to what the detector's default configuration can pick.

@@ -1,0 +1,594 @@
+//! Closed-loop grasp scoring (`exograsp eval grasp SET...`): every sequence of an approach set
+//! is played through the whole run loop (`exograsp-runtime`: detector, vision mode, supervisor,
+//! simulated glove) in simulated time, and what the glove did is compared with the ground truth.
+//!
+//! Per sequence (its protocol from the ground truth, `exograsp sim approach --protocol`):
+//!
+//! - **closes**: transitions into Closing. The object a close is *on* is the true object
+//!   nearest to the locked target's centroid in the last frame before the close (its visible
+//!   centroid, else its centre, camera frame), if one is within `identity_gate_mm`; otherwise
+//!   the close is on air.
+//! - **grasp** (`grasp` sequences): the first close is on the approached object, the glove
+//!   reaches Holding (contact), and the hold ends by the system's release (the hold time) or the
+//!   wearer's, not by a fault — *held to the release*. A hold ended by a fault is *dropped*.
+//! - **unwanted closes**: every close of a `withdraw`, `pass-by` or `rest` sequence; in a
+//!   `grasp` sequence every close after the first, and a first close on another object or air.
+//!   `approach` sequences (which stop short of contact) are scored for neither.
+//! - true camera–object distances at the lock, the close and the contact (the approached
+//!   object's, `camera_to_object_mm` of that frame's ground truth).
+//!
+//! The paper's RSR (eq. 16) is [`crate::rsr`]; this is the end-to-end counterpart.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use exograsp_runtime::log::Records;
+use exograsp_runtime::source::SourceSpec;
+use exograsp_runtime::{RunLoop, RunOptions, Sinks};
+use exograsp_sim::{Category, GroundTruth, Protocol};
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::error::EvalError;
+
+/// How sequences are run and scored.
+#[derive(Debug, Clone)]
+pub struct GraspEvalConfig {
+    /// The run (controller, detector); its source, time and script are set per sequence.
+    pub run: RunOptions,
+    /// A close is on the true object nearest the locked centroid if nearer than this, mm.
+    /// Default 100.
+    pub identity_gate_mm: f64,
+}
+
+/// What happened in one sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SequenceOutcome {
+    /// Sequence name (its directory).
+    pub sequence: String,
+    /// The protocol.
+    pub protocol: Protocol,
+    /// The approached object's name (`pass-by`, `rest`: none).
+    pub object: Option<String>,
+    /// Its group.
+    pub category: Option<Category>,
+    /// Other objects on the table.
+    pub distractors: usize,
+    /// Whether a grasp is expected.
+    pub grasp_expected: bool,
+    /// Locks (transitions into Armed).
+    pub locks: u32,
+    /// Pending grasps cancelled.
+    pub cancels: u32,
+    /// Closes (transitions into Closing).
+    pub closes: u32,
+    /// What the first close was on: an object's name, or `air`.
+    pub first_close_on: Option<String>,
+    /// The first close was on the approached object.
+    pub closed_on_approached: bool,
+    /// The glove reached Holding after the first close.
+    pub contact: bool,
+    /// The hold ended by the system's or the wearer's release, not a fault.
+    pub held_to_release: bool,
+    /// The hold ended by a fault.
+    pub dropped: bool,
+    /// Grasp sequences: the approached object grasped and held to the release.
+    pub grasped: bool,
+    /// Closes that should not have happened (see the module documentation).
+    pub unwanted_closes: u32,
+    /// True camera–object distance at the first lock, mm.
+    pub lock_distance_mm: Option<f64>,
+    /// At the first close, mm.
+    pub close_distance_mm: Option<f64>,
+    /// At contact (Holding), mm.
+    pub contact_distance_mm: Option<f64>,
+    /// Supervisor faults during the run.
+    pub faults: Vec<String>,
+}
+
+/// Counts of a group of sequences.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct GroupCounts {
+    /// Sequences.
+    pub sequences: u32,
+    /// Of those, grasp sequences.
+    pub grasp_sequences: u32,
+    /// Grasp sequences grasped and held to the release.
+    pub grasped: u32,
+    /// Sequences where no grasp is expected (`withdraw`, `pass-by`, `rest`).
+    pub no_grasp_sequences: u32,
+    /// Unwanted closes in all sequences of the group.
+    pub unwanted_closes: u32,
+    /// Sequences with at least one unwanted close.
+    pub sequences_with_unwanted_closes: u32,
+}
+
+impl GroupCounts {
+    fn add(&mut self, o: &SequenceOutcome) {
+        self.sequences += 1;
+        if o.protocol == Protocol::Grasp {
+            self.grasp_sequences += 1;
+            self.grasped += u32::from(o.grasped);
+        } else if o.protocol != Protocol::Approach {
+            self.no_grasp_sequences += 1;
+        }
+        self.unwanted_closes += o.unwanted_closes;
+        self.sequences_with_unwanted_closes += u32::from(o.unwanted_closes > 0);
+    }
+
+    /// Grasped / grasp sequences.
+    pub fn grasp_rate(&self) -> Option<f64> {
+        (self.grasp_sequences > 0)
+            .then(|| f64::from(self.grasped) / f64::from(self.grasp_sequences))
+    }
+}
+
+/// The report over every sequence.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct GraspReport {
+    /// Every sequence, in order.
+    pub sequences: Vec<SequenceOutcome>,
+    /// All together.
+    pub total: GroupCounts,
+    /// By protocol.
+    pub by_protocol: BTreeMap<String, GroupCounts>,
+    /// By approached object.
+    pub by_object: BTreeMap<String, GroupCounts>,
+    /// By seen / unseen.
+    pub by_category: BTreeMap<String, GroupCounts>,
+    /// By the number of distractors.
+    pub by_distractors: BTreeMap<usize, GroupCounts>,
+}
+
+impl GraspReport {
+    /// Aggregates sequence outcomes.
+    pub fn new(sequences: Vec<SequenceOutcome>) -> Self {
+        let mut r = GraspReport::default();
+        for o in &sequences {
+            r.total.add(o);
+            r.by_protocol
+                .entry(o.protocol.name().to_string())
+                .or_default()
+                .add(o);
+            if let Some(obj) = &o.object {
+                r.by_object.entry(obj.clone()).or_default().add(o);
+            }
+            if let Some(c) = o.category {
+                let name = serde_json::to_value(c)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default();
+                r.by_category.entry(name).or_default().add(o);
+            }
+            r.by_distractors.entry(o.distractors).or_default().add(o);
+        }
+        r.sequences = sequences;
+        r
+    }
+}
+
+fn set_error(path: &Path, message: impl Into<String>) -> EvalError {
+    EvalError::Set {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// The ground truth of every frame of a sequence directory, in frame order.
+fn load_truths(dir: &Path) -> Result<Vec<GroundTruth>, EvalError> {
+    let frames = exograsp_io::list_depth_frames(dir)?;
+    frames
+        .iter()
+        .map(|p| {
+            let g = crate::loader::gt_path_for(p);
+            let text = std::fs::read_to_string(&g).map_err(|source| {
+                EvalError::Io(exograsp_io::IoError::Read {
+                    path: g.clone(),
+                    source,
+                })
+            })?;
+            let gt: GroundTruth = serde_json::from_str(&text)
+                .map_err(|e| set_error(&g, format!("not a ground-truth JSON: {e}")))?;
+            if gt.sequence.is_none() {
+                return Err(set_error(
+                    &g,
+                    "no approach-sequence ground truth (`sequence`); eval grasp needs sets \
+                     written by `exograsp sim approach` (single scenes: `eval accuracy`)",
+                ));
+            }
+            Ok(gt)
+        })
+        .collect()
+}
+
+/// A mode transition of the run.
+#[derive(Debug, Clone)]
+struct Transition {
+    time_s: f64,
+    to: String,
+    reason: String,
+}
+
+/// Plays one sequence directory through the run loop and scores it.
+pub fn evaluate_sequence(dir: &Path, cfg: &GraspEvalConfig) -> Result<SequenceOutcome, EvalError> {
+    let truths = load_truths(dir)?;
+    let first = truths
+        .first()
+        .and_then(|g| g.sequence.as_ref())
+        .ok_or_else(|| set_error(dir, "no frames"))?;
+    let mut options = cfg.run.clone();
+    options.source = Some(SourceSpec::Folder {
+        dir: dir.to_path_buf(),
+        intrinsics: None,
+        depth_unit_m: None,
+    });
+    options.fps = Some(first.fps);
+    options.virtual_time = true;
+    options.tail_s = 0.0;
+    options.script = None;
+    options.duration_s = None;
+    let mut records = Records::default();
+    let mut timeline = |_: &str| {};
+    let mut stats = |_: &str| {};
+    let mut sinks = Sinks {
+        log: Some(&mut records),
+        timeline: &mut timeline,
+        stats: &mut stats,
+        viz: None,
+    };
+    let mut actuator = options
+        .actuator
+        .open()
+        .map_err(|e| set_error(dir, format!("{e:#}")))?;
+    let mut run = |sinks: &mut Sinks<'_>| -> anyhow::Result<()> {
+        let inbox = options.open_inbox(std::time::Instant::now())?;
+        RunLoop::new(&options, inbox, actuator.as_mut(), sinks)?.run(&Default::default())?;
+        Ok(())
+    };
+    run(&mut sinks).map_err(|e| set_error(dir, format!("{e:#}")))?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(score(name, &truths, &records.0, cfg.identity_gate_mm))
+}
+
+fn f64_at(v: &Value, key: &str) -> Option<f64> {
+    v.get(key).and_then(Value::as_f64)
+}
+
+fn centroid_of(frame: &Value) -> Option<[f64; 3]> {
+    let c = frame
+        .get("locked_centroid_mm")
+        .filter(|c| !c.is_null())
+        .or_else(|| frame.get("target_centroid_mm"))?
+        .as_array()?;
+    Some([
+        c.first()?.as_f64()?,
+        c.get(1)?.as_f64()?,
+        c.get(2)?.as_f64()?,
+    ])
+}
+
+/// Scores a run's records against the sequence's ground truth (pure).
+fn score(
+    sequence: String,
+    truths: &[GroundTruth],
+    records: &[Value],
+    gate_mm: f64,
+) -> SequenceOutcome {
+    let seq0 = truths.first().and_then(|g| g.sequence.as_ref());
+    let protocol = seq0.map_or(Protocol::Approach, |s| s.protocol);
+    let approached = seq0.and_then(|s| s.approached_object);
+    let object = approached
+        .and_then(|k| truths[0].objects.get(k))
+        .map(|o| o.name.clone());
+    let category = approached
+        .and_then(|k| truths[0].objects.get(k))
+        .map(|o| o.category);
+    let frames: Vec<&Value> = records.iter().filter(|r| r["type"] == "frame").collect();
+    let transitions: Vec<Transition> = records
+        .iter()
+        .filter(|r| r["type"] == "event" && r["event"]["event"] == "mode")
+        .map(|r| Transition {
+            time_s: f64_at(r, "time_s").unwrap_or(0.0),
+            to: r["event"]["to"].as_str().unwrap_or_default().to_string(),
+            reason: r["event"]["reason"]["code"]
+                .as_str()
+                .unwrap_or_default()
+                .to_string(),
+        })
+        .collect();
+    let faults: Vec<String> = records
+        .iter()
+        .filter(|r| r["type"] == "event" && r["event"]["event"] == "fault")
+        .filter_map(|r| r["event"]["fault"].as_str().map(str::to_string))
+        .collect();
+    // The last frame record at or before `t`.
+    let frame_at = |t: f64| {
+        frames
+            .iter()
+            .rev()
+            .find(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t + 1e-9))
+            .copied()
+    };
+    let truth_of = |f: &Value| {
+        f.get("frame")
+            .and_then(Value::as_u64)
+            .and_then(|n| truths.get(n as usize))
+    };
+    let distance_at = |t: f64| {
+        frame_at(t)
+            .and_then(truth_of)
+            .and_then(|g| g.sequence.as_ref())
+            .map(|s| s.camera_to_object_mm)
+    };
+    // What a close at `t` was on: the true object nearest the locked centroid.
+    let close_on = |t: f64| -> Option<Option<usize>> {
+        // The locked centroid: the newest frame record at or before the close that has one.
+        let f = frames
+            .iter()
+            .rev()
+            .filter(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t + 1e-9))
+            .find(|f| centroid_of(f).is_some())?;
+        let c = centroid_of(f)?;
+        let gt = truth_of(f)?;
+        let best = gt
+            .objects
+            .iter()
+            .map(|o| {
+                let p = o.visible_centroid_mm.unwrap_or(o.centre_mm);
+                let d =
+                    ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
+                (o.index, d)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        Some(best.filter(|&(_, d)| d <= gate_mm).map(|(k, _)| k))
+    };
+    let locks = transitions.iter().filter(|t| t.to == "armed").count() as u32;
+    let cancels = transitions
+        .windows(2)
+        .filter(|w| w[0].to == "armed" && w[1].to == "idle")
+        .count() as u32;
+    let close_idx: Vec<usize> = transitions
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.to == "closing")
+        .map(|(i, _)| i)
+        .collect();
+    let closes = close_idx.len() as u32;
+    let first_lock = transitions.iter().find(|t| t.to == "armed");
+    let first_close = close_idx.first().map(|&i| &transitions[i]);
+    let first_on = first_close.map(|t| close_on(t.time_s).flatten());
+    let closed_on_approached = matches!((first_on, approached), (Some(Some(k)), Some(a)) if k == a);
+    let first_close_on = first_on.map(|on| match on {
+        Some(k) => truths[0]
+            .objects
+            .get(k)
+            .map_or_else(|| format!("object {k}"), |o| o.name.clone()),
+        None => "air".to_string(),
+    });
+    // After the first close: contact (Holding), then how the hold ended.
+    let after: &[Transition] = close_idx.first().map_or(&[], |&i| &transitions[i + 1..]);
+    let holding = after
+        .iter()
+        .take_while(|t| t.to != "closing")
+        .position(|t| t.to == "holding");
+    let contact = holding.is_some();
+    let hold_end = holding.and_then(|h| after.get(h + 1));
+    let released_by_fault = |t: &Transition| t.reason == "safe_state" || t.reason.contains("fault");
+    let held_to_release = hold_end.is_some_and(|t| t.to == "releasing" && !released_by_fault(t));
+    let dropped = hold_end.is_some_and(released_by_fault);
+    let grasp_expected = protocol.grasp_expected();
+    let grasped = grasp_expected && closed_on_approached && contact && held_to_release;
+    let unwanted_closes = match protocol {
+        Protocol::Approach => 0,
+        Protocol::Grasp => {
+            closes.saturating_sub(1) + u32::from(closes > 0 && !closed_on_approached)
+        }
+        _ => closes,
+    };
+    let distractors = truths[0].objects.len().saturating_sub(1);
+    SequenceOutcome {
+        sequence,
+        protocol,
+        object,
+        category,
+        distractors,
+        grasp_expected,
+        locks,
+        cancels,
+        closes,
+        first_close_on,
+        closed_on_approached,
+        contact,
+        held_to_release,
+        dropped,
+        grasped,
+        unwanted_closes,
+        lock_distance_mm: first_lock.and_then(|t| distance_at(t.time_s)),
+        close_distance_mm: first_close.and_then(|t| distance_at(t.time_s)),
+        contact_distance_mm: holding
+            .and_then(|h| after.get(h))
+            .and_then(|t| distance_at(t.time_s)),
+        faults,
+    }
+}
+
+/// The sequence directories of the sets, in order (each set: a directory of sequences, or one
+/// sequence).
+pub fn sequence_dirs(sets: &[PathBuf]) -> Result<Vec<PathBuf>, EvalError> {
+    let mut out = Vec::new();
+    for s in sets {
+        out.extend(crate::loader::list_sequences(s)?);
+    }
+    Ok(out)
+}
+
+/// Scores every sequence on `threads` worker threads; the outcomes keep the input order.
+pub fn evaluate_grasp(
+    dirs: &[PathBuf],
+    cfg: &GraspEvalConfig,
+    threads: usize,
+) -> Result<GraspReport, EvalError> {
+    let threads = threads.clamp(1, dirs.len().max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Result<(usize, SequenceOutcome), EvalError>> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                        let Some(d) = dirs.get(i) else { break };
+                        mine.push(evaluate_sequence(d, cfg).map(|o| (i, o)));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| {
+                w.join().unwrap_or_else(|_| {
+                    vec![Err(set_error(
+                        Path::new("eval grasp"),
+                        "a worker thread panicked (a bug: please report it)",
+                    ))]
+                })
+            })
+            .collect()
+    });
+    let mut outcomes: Vec<(usize, SequenceOutcome)> =
+        results.into_iter().collect::<Result<_, _>>()?;
+    outcomes.sort_by_key(|(i, _)| *i);
+    Ok(GraspReport::new(
+        outcomes.into_iter().map(|(_, o)| o).collect(),
+    ))
+}
+
+fn rate(n: u32, of: u32) -> String {
+    if of == 0 {
+        "-".into()
+    } else {
+        format!("{n}/{of} ({:.1} %)", 100.0 * f64::from(n) / f64::from(of))
+    }
+}
+
+fn mm(x: Option<f64>) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{v:.0}"))
+}
+
+impl GraspReport {
+    /// The readable report: grasps held to the release and unwanted closes, by protocol,
+    /// object, seen/unseen and distractor count, then every sequence that failed.
+    pub fn table(&self) -> String {
+        let mut s = String::new();
+        let t = &self.total;
+        s.push_str(&format!(
+            "{} sequences: grasped and held to the release {}; unwanted closes {} in {} of {} \
+             sequences\n",
+            t.sequences,
+            rate(t.grasped, t.grasp_sequences),
+            t.unwanted_closes,
+            t.sequences_with_unwanted_closes,
+            t.sequences,
+        ));
+        let group = |s: &mut String, title: &str, rows: Vec<(String, &GroupCounts)>| {
+            s.push_str(&format!(
+                "\n{title:<18} {:>5}  {:>22}  {:>8}\n",
+                "seq.", "grasped + held", "unwanted"
+            ));
+            for (k, g) in rows {
+                s.push_str(&format!(
+                    "{k:<18} {:>5}  {:>22}  {:>8}\n",
+                    g.sequences,
+                    rate(g.grasped, g.grasp_sequences),
+                    g.unwanted_closes
+                ));
+            }
+        };
+        group(
+            &mut s,
+            "protocol",
+            self.by_protocol
+                .iter()
+                .map(|(k, g)| (k.clone(), g))
+                .collect(),
+        );
+        group(
+            &mut s,
+            "distractors",
+            self.by_distractors
+                .iter()
+                .map(|(k, g)| (k.to_string(), g))
+                .collect(),
+        );
+        group(
+            &mut s,
+            "seen / unseen",
+            self.by_category
+                .iter()
+                .map(|(k, g)| (k.clone(), g))
+                .collect(),
+        );
+        group(
+            &mut s,
+            "object",
+            self.by_object.iter().map(|(k, g)| (k.clone(), g)).collect(),
+        );
+        let failed: Vec<&SequenceOutcome> = self
+            .sequences
+            .iter()
+            .filter(|o| (o.grasp_expected && !o.grasped) || o.unwanted_closes > 0)
+            .collect();
+        if !failed.is_empty() {
+            s.push_str(&format!(
+                "\n{} sequence{} failed (true distance at lock / close / contact, mm):\n",
+                failed.len(),
+                if failed.len() == 1 { "" } else { "s" }
+            ));
+            for o in failed {
+                let what = if o.grasp_expected && !o.grasped {
+                    if o.closes == 0 {
+                        "never closed".to_string()
+                    } else if !o.closed_on_approached {
+                        format!(
+                            "closed on {}",
+                            o.first_close_on.as_deref().unwrap_or("nothing")
+                        )
+                    } else if !o.contact {
+                        "no contact".to_string()
+                    } else if o.dropped {
+                        "dropped".to_string()
+                    } else {
+                        "not released".to_string()
+                    }
+                } else {
+                    format!(
+                        "{} unwanted close{}",
+                        o.unwanted_closes,
+                        if o.unwanted_closes == 1 { "" } else { "s" }
+                    )
+                };
+                s.push_str(&format!(
+                    "  {} ({}): {what}; {} locks, {} cancels, {} closes; {} / {} / {}{}\n",
+                    o.sequence,
+                    o.protocol,
+                    o.locks,
+                    o.cancels,
+                    o.closes,
+                    mm(o.lock_distance_mm),
+                    mm(o.close_distance_mm),
+                    mm(o.contact_distance_mm),
+                    if o.faults.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; faults: {}", o.faults.join(", "))
+                    }
+                ));
+            }
+        }
+        s
+    }
+}

@@ -45,7 +45,8 @@ pub struct ApproachConfig {
     pub fps: f64,
     /// Start distance camera → object centre, m. Default 0.7–0.9.
     pub start_distance_m: Range,
-    /// End distance camera → object centre, m (must be below `grasp_range_mm`). Default 0.25–0.35.
+    /// End distance camera → object centre, m (must be below `grasp_range_mm`; `approach`
+    /// protocol only). Default 0.25–0.35.
     pub end_distance_m: Range,
     /// Start pitch below horizontal, degrees. Default 30–55.
     pub start_pitch_deg: Range,
@@ -154,7 +155,9 @@ impl ApproachConfig {
                 self.grasp_range_mm,
             ));
         }
-        if self.end_distance_m.max * 1000.0 >= self.grasp_range_mm {
+        if self.protocol == Protocol::Approach
+            && self.end_distance_m.max * 1000.0 >= self.grasp_range_mm
+        {
             return Err(invalid(
                 "end_distance_m",
                 "a maximum below grasp_range_mm (the approach must end inside grasp range)",
@@ -522,5 +525,12 @@ mod tests {
             ..ApproachConfig::default()
         };
         assert!(bad.validate().is_err());
+        // The end-distance bound is the approach protocol's; a grasp goes to contact anyway.
+        let grasp = ApproachConfig {
+            grasp_range_mm: 200.0,
+            protocol: Protocol::Grasp,
+            ..ApproachConfig::default()
+        };
+        assert!(grasp.validate().is_ok());
     }
 }

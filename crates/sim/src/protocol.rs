@@ -548,11 +548,11 @@ pub(crate) fn protocol_trajectory(
     }
 }
 
-/// Fingers' share of the image for a hand at `distance_m` from the object while reaching
-/// (preshape: they come into view below 0.3 m), as a fraction of the closed hand's.
-fn preshape(distance_m: f64, contact_m: f64) -> f64 {
-    let from = 0.3f64.max(contact_m + 0.01);
-    0.5 * minimum_jerk((from - distance_m) / (from - contact_m))
+/// Fingers' share of the image for a hand at `distance_m` from an object while reaching, as a
+/// fraction of the closed hand's: the preshape brings them into view from 0.3 m on, to half
+/// of the closed hand's share at 0.12 m.
+fn preshape(distance_m: f64) -> f64 {
+    0.5 * minimum_jerk((0.3 - distance_m) / (0.3 - 0.12))
 }
 
 fn reach_trajectory(
@@ -621,10 +621,13 @@ fn reach_trajectory(
         // The gaze turns onto the object during the first 70 % of the reach.
         let mut offset = scale(offset0, 1.0 - minimum_jerk(time / (0.7 * reach_s)));
         let (mut lift, mut roll) = (0.0, 0.0);
-        let mut occ = occ_max * preshape(d, d_near);
+        let mut occ = occ_max * preshape(d);
         match phase {
             Phase::Approach => {}
-            Phase::Contact => occ = occ_max * (0.5 + 0.5 * minimum_jerk(tau)),
+            Phase::Contact => {
+                let p = preshape(d_near);
+                occ = occ_max * (p + (1.0 - p) * minimum_jerk(tau));
+            }
             Phase::Hold => occ = occ_max,
             Phase::LiftPronate => {
                 let sl = minimum_jerk(tau);
@@ -640,7 +643,8 @@ fn reach_trajectory(
                 d = d_near + (d_end - d_near) * sw;
                 pitch = p1 + (p0 - p1) * sw;
                 offset = scale(offset_back, sw);
-                occ = occ_max * preshape(d, 0.12);
+                // The fingers of the preshape at the nearest point draw back out of view.
+                occ = occ_max * preshape(d_near) * (1.0 - sw);
             }
             Phase::PassBy | Phase::Rest => {}
         }
@@ -1067,6 +1071,12 @@ mod tests {
             let mut order = seq.phases.clone();
             order.dedup();
             assert_eq!(order, [Phase::Approach, Phase::Withdraw]);
+            // The preshaped fingers come and go smoothly.
+            for w in seq.hand_occlusion.windows(2) {
+                assert!((w[1] - w[0]).abs() < 0.05, "seed {seed}: {w:?}");
+            }
+            // Gone by the end (the last frame falls within 0.1 s of the pull-back's end).
+            assert!(*seq.hand_occlusion.last().unwrap() < 1e-3);
             assert!(seq.carried.iter().all(Option::is_none));
         }
     }

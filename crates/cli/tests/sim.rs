@@ -466,7 +466,11 @@ fn bad_protocol_options_name_the_flag() {
     let base = [
         "sim", "approach", "--out", out, "--width", "64", "--height", "48",
     ];
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 9] = [
+        (
+            &["--protocol", "grasp", "--hand-occlusion", "0.9"],
+            "--hand-occlusion",
+        ),
         (&["--protocol", "hover"], "--protocol"),
         (&["--min-range-m", "-0.1"], "--min-range-m"),
         (&["--protocol", "grasp", "--hold-s", "-1"], "--hold-s"),

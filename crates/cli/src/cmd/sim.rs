@@ -153,6 +153,12 @@ pub struct ApproachArgs {
     /// Height of the lift, m [default: 0.13..0.17].
     #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
     lift_m: Option<Range>,
+    /// Pronation during the lift (roll about the optical axis), degrees [default: 180].
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pronation_deg: Option<f64>,
+    /// Fraction of the image height, from the bottom, the closed fingers cover [default: 0.3].
+    #[arg(long, value_name = "F", allow_hyphen_values = true)]
+    hand_occlusion: Option<f64>,
     /// Hold palm-down, s [default: 3].
     #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
     palm_down_s: Option<Range>,
@@ -207,6 +213,8 @@ fn approach_flag(field: &str) -> Option<&'static str> {
         "release_s" => "--release-s",
         "withdraw_s" => "--withdraw-s",
         "rest_s" => "--rest-s",
+        "pronation_deg" => "--pronation-deg",
+        "hand_occlusion" => "--hand-occlusion",
         _ => return None,
     })
 }
@@ -380,6 +388,8 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         release_s: a.release_s.unwrap_or(d.release_s),
         withdraw_s: a.withdraw_s.unwrap_or(d.withdraw_s),
         rest_s: a.rest_s.unwrap_or(d.rest_s),
+        pronation_deg: a.pronation_deg.unwrap_or(d.pronation_deg),
+        hand_occlusion: a.hand_occlusion.unwrap_or(d.hand_occlusion),
         ..d
     };
     let approach = ApproachConfig {

@@ -802,8 +802,9 @@ fn rest_trajectory(
 
 /// The fingers in the camera frame covering the lower `fraction` of the image (0: none): four
 /// capped cylinders of radius 9 mm along the optical axis, 3–10 cm in front of the camera, side
-/// by side across the image, their tops at the row `(1 − fraction)·height`. World frame, for a
-/// camera at `world_from_camera`; labelled as background (neither table nor object).
+/// by side across the image, the tops of their far ends (the highest point each shows) at the
+/// row `(1 − fraction)·height`. World frame, for a camera at `world_from_camera`; labelled as
+/// background (neither table nor object).
 pub fn hand_solids(world_from_camera: &Pose, fraction: f64, intr: &Intrinsics) -> Vec<Solid> {
     if fraction.is_nan() || fraction <= 0.0 {
         return Vec::new();
@@ -811,10 +812,10 @@ pub fn hand_solids(world_from_camera: &Pose, fraction: f64, intr: &Intrinsics) -
     const RADIUS_M: f64 = 0.009;
     const NEAR_M: f64 = 0.03;
     const HALF_LENGTH_M: f64 = 0.035;
-    // The top of a finger seen at its near end sits on the ray through row v_top.
+    let far_m = NEAR_M + 2.0 * HALF_LENGTH_M;
+    // The top of a finger's far end sits on the ray through row v_top.
     let v_top = (1.0 - fraction.min(1.0)) * f64::from(intr.height);
-    let y_top = (v_top - intr.cy) / intr.fy * NEAR_M;
-    let y = y_top + RADIUS_M;
+    let y = (v_top - intr.cy) / intr.fy * far_m + RADIUS_M;
     let z = NEAR_M + HALF_LENGTH_M;
     [-0.03, -0.01, 0.01, 0.03]
         .iter()

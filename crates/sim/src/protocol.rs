@@ -568,11 +568,11 @@ pub(crate) fn protocol_trajectory(
     }
 }
 
-/// Fingers' share of the image for a hand at `distance_m` from the object while reaching
-/// (preshape: they come into view below 0.3 m), as a fraction of the closed hand's.
-fn preshape(distance_m: f64, contact_m: f64) -> f64 {
-    let from = 0.3f64.max(contact_m + 0.01);
-    0.5 * minimum_jerk((from - distance_m) / (from - contact_m))
+/// Fingers' share of the image for a hand at `distance_m` from an object while reaching, as a
+/// fraction of the closed hand's: the preshape brings them into view from 0.3 m on, to half
+/// of the closed hand's share at 0.12 m.
+fn preshape(distance_m: f64) -> f64 {
+    0.5 * minimum_jerk((0.3 - distance_m) / (0.3 - 0.12))
 }
 
 fn reach_trajectory(
@@ -641,10 +641,13 @@ fn reach_trajectory(
         // The gaze turns onto the object during the first 70 % of the reach.
         let mut offset = scale(offset0, 1.0 - minimum_jerk(time / (0.7 * reach_s)));
         let (mut lift, mut roll) = (0.0, 0.0);
-        let mut occ = occ_max * preshape(d, d_near);
+        let mut occ = occ_max * preshape(d);
         match phase {
             Phase::Approach => {}
-            Phase::Contact => occ = occ_max * (0.5 + 0.5 * minimum_jerk(tau)),
+            Phase::Contact => {
+                let p = preshape(d_near);
+                occ = occ_max * (p + (1.0 - p) * minimum_jerk(tau));
+            }
             Phase::Hold => occ = occ_max,
             Phase::LiftPronate => {
                 let sl = minimum_jerk(tau);
@@ -660,7 +663,8 @@ fn reach_trajectory(
                 d = d_near + (d_end - d_near) * sw;
                 pitch = p1 + (p0 - p1) * sw;
                 offset = scale(offset_back, sw);
-                occ = occ_max * preshape(d, 0.12);
+                // The fingers of the preshape at the nearest point draw back out of view.
+                occ = occ_max * preshape(d_near) * (1.0 - sw);
             }
             Phase::PassBy | Phase::Rest => {}
         }
@@ -818,8 +822,9 @@ fn rest_trajectory(
 
 /// The fingers in the camera frame covering the lower `fraction` of the image (0: none): four
 /// capped cylinders of radius 9 mm along the optical axis, 3–10 cm in front of the camera, side
-/// by side across the image, their tops at the row `(1 − fraction)·height`. World frame, for a
-/// camera at `world_from_camera`; labelled as background (neither table nor object).
+/// by side across the image, the tops of their far ends (the highest point each shows) at the
+/// row `(1 − fraction)·height`. World frame, for a camera at `world_from_camera`; labelled as
+/// background (neither table nor object).
 pub fn hand_solids(world_from_camera: &Pose, fraction: f64, intr: &Intrinsics) -> Vec<Solid> {
     if fraction.is_nan() || fraction <= 0.0 {
         return Vec::new();
@@ -827,10 +832,10 @@ pub fn hand_solids(world_from_camera: &Pose, fraction: f64, intr: &Intrinsics) -
     const RADIUS_M: f64 = 0.009;
     const NEAR_M: f64 = 0.03;
     const HALF_LENGTH_M: f64 = 0.035;
-    // The top of a finger seen at its near end sits on the ray through row v_top.
+    let far_m = NEAR_M + 2.0 * HALF_LENGTH_M;
+    // The top of a finger's far end sits on the ray through row v_top.
     let v_top = (1.0 - fraction.min(1.0)) * f64::from(intr.height);
-    let y_top = (v_top - intr.cy) / intr.fy * NEAR_M;
-    let y = y_top + RADIUS_M;
+    let y = (v_top - intr.cy) / intr.fy * far_m + RADIUS_M;
     let z = NEAR_M + HALF_LENGTH_M;
     [-0.03, -0.01, 0.01, 0.03]
         .iter()
@@ -1087,6 +1092,12 @@ mod tests {
             let mut order = seq.phases.clone();
             order.dedup();
             assert_eq!(order, [Phase::Approach, Phase::Withdraw]);
+            // The preshaped fingers come and go smoothly.
+            for w in seq.hand_occlusion.windows(2) {
+                assert!((w[1] - w[0]).abs() < 0.05, "seed {seed}: {w:?}");
+            }
+            // Gone by the end (the last frame falls within 0.1 s of the pull-back's end).
+            assert!(*seq.hand_occlusion.last().unwrap() < 1e-3);
             assert!(seq.carried.iter().all(Option::is_none));
         }
     }

@@ -58,11 +58,7 @@ fn step_vision_frame(bencher: divan::Bencher) {
         t += 1.0 / 30.0;
         let inputs = Inputs {
             depth: Some(DepthInput {
-                info: FrameInfo {
-                    frame,
-                    valid_pixels: 300_000,
-                    total_pixels: 307_200,
-                },
+                info: FrameInfo::from_counts(frame, 300_000, 307_200),
                 detection: &det,
             }),
             fsr_adc: &[0],

@@ -11,7 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::cycle::GraspCycle;
-use crate::error::{check, finite_nonneg, ControlError};
+use crate::error::{check_range, ControlError};
 use crate::event::{Phase, Reason, StepCtx};
 
 /// Debounce time of the buttons.
@@ -29,13 +29,15 @@ impl Default for ButtonConfig {
 }
 
 impl ButtonConfig {
-    /// Checks every field; `field` is the path of this value in the configuration.
+    /// Checks every field against its safe range (`debounce_ms` 0..=200 ms); `field` is the
+    /// path of this value in the configuration.
     pub fn validate(&self, field: &str) -> Result<(), ControlError> {
-        check(
-            finite_nonneg(self.debounce_ms),
+        check_range(
             &format!("{field}.debounce_ms"),
-            "a finite value >= 0",
             self.debounce_ms,
+            0.0,
+            200.0,
+            "ms",
         )
     }
 }

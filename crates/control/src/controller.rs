@@ -6,9 +6,11 @@
 //!    uses the last valid time);
 //! 2. latch the actuator status and the FSR readings; debounce the buttons;
 //! 3. the supervisor evaluates every fault condition and the user's arm/disarm;
-//! 4. if not armed: the grasp is released (safe state); else release button / release command,
-//!    then the mode's trigger (vision: the new frame and the delay; force: the readings;
-//!    push-button: the grasp press), with `motor_state` = armed ∧ actuator enabled;
+//! 4. the wearer's release (button / command) always applies; a fault that became active applies
+//!    its reaction from [`crate::supervisor::reaction`] (stop, keep holding, open); disarmed: the
+//!    grasp is released; armed: the mode's trigger (vision: the new frame and the delay; force:
+//!    the readings; push-button: the grasp press), with `motor_state` = armed ∧ actuator
+//!    enabled ∧ no FSR reading at the rail;
 //! 5. the grasp cycle's automatic rules (force limit, travel limit, stall, hold, opened);
 //! 6. the velocity PID turns the phase's request into the servo command; while not armed the
 //!    command is never above 90 (never closes).
@@ -19,12 +21,14 @@ use serde::{Deserialize, Serialize};
 use crate::button::{ButtonConfig, Debouncer, Edge, PushButtonMode};
 use crate::cycle::{CycleConfig, Feedback, GraspCycle, MotionRequest};
 use crate::error::ControlError;
+use crate::event::Phase;
 use crate::event::{Event, ModeState, Reason, StepCtx};
 use crate::force::{ForceMode, ForceModeConfig};
 use crate::fsr::FsrConfig;
 use crate::servo::{LimitFlags, ServoConfig, VelocityPid, SERVO_STOP};
 use crate::supervisor::{
-    FaultSet, FrameInfo, Supervisor, SupervisorConfig, SupervisorInputs, SupervisorState,
+    FaultSet, FrameInfo, Reaction, SafetyInputs, Supervisor, SupervisorConfig, SupervisorInputs,
+    SupervisorState,
 };
 use crate::vision::{TargetObservation, VisionConfig, VisionMode};
 
@@ -218,6 +222,7 @@ pub struct Controller {
     enabled: bool,
     force_n: Option<f64>,
     target_distance_mm: Option<f64>,
+    last_command: u8,
 }
 
 impl Controller {
@@ -241,6 +246,7 @@ impl Controller {
             enabled: false,
             force_n: None,
             target_distance_mm: None,
+            last_command: SERVO_STOP,
             cfg,
         })
     }
@@ -269,7 +275,14 @@ impl Controller {
     }
 
     /// One step at caller time `now_s` (seconds, non-decreasing); see the module documentation.
+    /// Same as [`Controller::step_with`] with no run-loop safety facts.
     pub fn step(&mut self, inputs: &Inputs<'_>, now_s: f64) -> Output {
+        self.step_with(inputs, &SafetyInputs::default(), now_s)
+    }
+
+    /// One step with the facts only the run loop knows (signal received, the board's fault
+    /// bits, the actuator's confirmation of a release, a failed release request).
+    pub fn step_with(&mut self, inputs: &Inputs<'_>, safety: &SafetyInputs, now_s: f64) -> Output {
         let mut events = Vec::new();
         let first = self.last_now_s.is_none();
         let clock_invalid = !now_s.is_finite() || self.last_now_s.is_some_and(|t| now_s < t);
@@ -296,8 +309,10 @@ impl Controller {
             self.enabled = a.enabled;
         }
         let adc_max = self.cfg.fsr.adc.max_count();
+        let mut fsr_force_n = None;
         if let Some(max) = inputs.fsr_adc.iter().copied().max() {
             self.force_n = (max <= adc_max).then(|| self.cfg.fsr.force_n_from_adc(max));
+            fsr_force_n = self.force_n;
         }
         let grasp_edge = self.grasp_button.update(inputs.buttons.grasp, now) == Some(Edge::Pressed);
         let release_edge =
@@ -305,14 +320,31 @@ impl Controller {
 
         // 3. Supervisor.
         let vision = matches!(self.mode, Mode::Vision(_));
+        let tol = self.cfg.cycle.travel_tolerance;
+        let expected_velocity_per_s = if self.last_command > SERVO_STOP {
+            self.cfg.servo.max_velocity_per_s * f64::from(self.last_command - SERVO_STOP) / 90.0
+        } else {
+            0.0
+        };
+        let cycle_state = self.cycle.state();
         let sup_in = SupervisorInputs {
             frame: inputs.depth.map(|d| d.info),
             depth_required: vision,
             fsr_adc: inputs.fsr_adc,
+            fsr_force_n,
             fsr_adc_max: adc_max,
             fsr_checked: matches!(self.mode, Mode::Force(_))
                 || self.cfg.supervisor.check_fsr_always,
             heartbeat: inputs.actuator.map(|a| a.heartbeat),
+            phase: cycle_state.phase,
+            phase_since_s: cycle_state.since_s,
+            closure: self.closure,
+            velocity_per_s: self.pid.measured_velocity_per_s(),
+            expected_velocity_per_s,
+            at_opening_limit: self
+                .closure
+                .is_some_and(|c| c <= self.cfg.servo.closure_min + tol),
+            safety: *safety,
             estop: inputs.estop,
             clock_invalid,
             arm: inputs.commands.arm || (first && self.cfg.start_armed),
@@ -320,7 +352,7 @@ impl Controller {
         };
         self.supervisor.step(&sup_in, &mut ctx);
         let armed = self.supervisor.is_armed();
-        let motor_state = armed && self.enabled;
+        let motor_state = armed && self.enabled && !self.supervisor.fsr_suspect();
 
         // 4. Mode.
         let observation = inputs
@@ -329,17 +361,43 @@ impl Controller {
         if inputs.depth.is_some() {
             self.target_distance_mm = observation.map(|o| o.distance_mm);
         }
+        // The wearer's release always works.
+        if release_edge {
+            self.cycle.release(Reason::ReleaseButton, &mut ctx);
+        } else if inputs.commands.release {
+            self.cycle.release(Reason::ReleaseCommand, &mut ctx);
+        }
+        if let Some((r, fault, detail)) = self.supervisor.reaction().cloned() {
+            let reason = Reason::Fault { fault, detail };
+            match r {
+                Reaction::Open => self.cycle.release(reason, &mut ctx),
+                Reaction::Stop | Reaction::KeepHoldingAndAlert => match self.cycle.phase() {
+                    Phase::Closing => self.cycle.transition(Phase::Holding, reason, &mut ctx),
+                    Phase::Armed => self.cycle.transition(Phase::Idle, reason, &mut ctx),
+                    Phase::Idle | Phase::Holding | Phase::Releasing => {}
+                },
+                Reaction::AlertOnly => {}
+            }
+        }
         if !armed {
-            self.cycle.release(Reason::SafeState, &mut ctx);
+            match self.supervisor.state() {
+                // Faulted: the reaction above was applied; nothing may close or count down.
+                SupervisorState::Faulted => match self.cycle.phase() {
+                    Phase::Closing => {
+                        self.cycle
+                            .transition(Phase::Holding, Reason::SafeState, &mut ctx)
+                    }
+                    Phase::Armed => self
+                        .cycle
+                        .transition(Phase::Idle, Reason::SafeState, &mut ctx),
+                    Phase::Idle | Phase::Holding | Phase::Releasing => {}
+                },
+                _ => self.cycle.release(Reason::SafeState, &mut ctx),
+            }
             if let Mode::Vision(v) = &mut self.mode {
                 v.reset_window();
             }
         } else {
-            if release_edge {
-                self.cycle.release(Reason::ReleaseButton, &mut ctx);
-            } else if inputs.commands.release {
-                self.cycle.release(Reason::ReleaseCommand, &mut ctx);
-            }
             match &mut self.mode {
                 Mode::Vision(v) => {
                     if inputs.depth.is_some() {
@@ -366,7 +424,6 @@ impl Controller {
 
         // 5. Cycle rules.
         let limits = LimitFlags::at(&self.cfg.servo, self.closure, self.force_n);
-        let tol = self.cfg.cycle.travel_tolerance;
         let fb = Feedback {
             closure: self.closure,
             force_n: self.force_n,
@@ -389,6 +446,7 @@ impl Controller {
         if !armed && servo_command > SERVO_STOP {
             servo_command = SERVO_STOP;
         }
+        self.last_command = servo_command;
         Output {
             servo_command,
             request,

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check, finite_pos, ControlError};
+use crate::error::{check, check_range, ControlError};
 use crate::event::{EventKind, ModeState, Phase, Reason, StepCtx};
 
 /// What the mode asks of the servo layer.
@@ -96,38 +96,51 @@ impl CycleConfig {
         }
     }
 
-    /// Checks every field; `field` is the path of this value in the configuration.
+    /// Checks every field against its safe range; `field` is the path of this value in the
+    /// configuration. Ranges: velocities 0.05..=1.5 /s (the servo does ≈0.8 /s at full
+    /// command), `hold_time_s` 0.1..=600 s, `close_timeout_s` and `open_timeout_s` 0.5..=10 s,
+    /// `stall_time_s` 0.05..=2 s, `stall_closure_delta` 0.001..=0.2, `open_time_s` 0.1..=10 s
+    /// (and not above `open_timeout_s`), `travel_tolerance` 0..=0.2.
     pub fn validate(&self, field: &str) -> Result<(), ControlError> {
         let f = |n: &str| format!("{field}.{n}");
-        check(
-            finite_pos(self.close_velocity_per_s),
-            &f("close_velocity_per_s"),
-            "a finite value > 0",
-            self.close_velocity_per_s,
-        )?;
-        check(
-            finite_pos(self.open_velocity_per_s),
-            &f("open_velocity_per_s"),
-            "a finite value > 0",
-            self.open_velocity_per_s,
-        )?;
-        if let Some(h) = self.hold_time_s {
-            check(finite_pos(h), &f("hold_time_s"), "a finite value > 0", h)?;
-        }
-        for (n, v) in [
-            ("close_timeout_s", self.close_timeout_s),
-            ("stall_time_s", self.stall_time_s),
-            ("stall_closure_delta", self.stall_closure_delta),
-            ("open_time_s", self.open_time_s),
-            ("open_timeout_s", self.open_timeout_s),
+        for (n, v, lo, hi, unit) in [
+            (
+                "close_velocity_per_s",
+                self.close_velocity_per_s,
+                0.05,
+                1.5,
+                "/s",
+            ),
+            (
+                "open_velocity_per_s",
+                self.open_velocity_per_s,
+                0.05,
+                1.5,
+                "/s",
+            ),
+            ("close_timeout_s", self.close_timeout_s, 0.5, 10.0, "s"),
+            ("stall_time_s", self.stall_time_s, 0.05, 2.0, "s"),
+            (
+                "stall_closure_delta",
+                self.stall_closure_delta,
+                0.001,
+                0.2,
+                "",
+            ),
+            ("open_time_s", self.open_time_s, 0.1, 10.0, "s"),
+            ("open_timeout_s", self.open_timeout_s, 0.5, 10.0, "s"),
+            ("travel_tolerance", self.travel_tolerance, 0.0, 0.2, ""),
         ] {
-            check(finite_pos(v), &f(n), "a finite value > 0", v)?;
+            check_range(&f(n), v, lo, hi, unit)?;
+        }
+        if let Some(h) = self.hold_time_s {
+            check_range(&f("hold_time_s"), h, 0.1, 600.0, "s")?;
         }
         check(
-            self.travel_tolerance.is_finite() && (0.0..0.5).contains(&self.travel_tolerance),
-            &f("travel_tolerance"),
-            "a value in 0..0.5",
-            self.travel_tolerance,
+            self.open_time_s <= self.open_timeout_s,
+            &f("open_time_s"),
+            "a value <= open_timeout_s",
+            self.open_time_s,
         )
     }
 }

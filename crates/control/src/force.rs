@@ -17,7 +17,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::cycle::GraspCycle;
-use crate::error::{check, finite_pos, ControlError};
+use crate::error::{check_range, check_range_u32, ControlError};
 use crate::event::{Phase, Reason, StepCtx};
 use crate::fsr::FsrConfig;
 
@@ -59,21 +59,38 @@ impl Default for ForceModeConfig {
 }
 
 impl ForceModeConfig {
-    /// Checks every field; `field` is the path of this value in the configuration.
+    /// Checks every field against its safe range; `field` is the path of this value in the
+    /// configuration. Ranges: `threshold.force_n` 0.05..=20 N, `threshold.adc` 1..=65535,
+    /// `dead_zone_counts` 0..=100, `baseline_adc` 0..=1000, `trigger_samples` 1..=20.
     pub fn validate(&self, field: &str) -> Result<(), ControlError> {
-        if let ForceThreshold::ForceN(f) = self.threshold {
-            check(
-                finite_pos(f),
-                &format!("{field}.threshold.force_n"),
-                "a finite force > 0",
-                f,
-            )?;
+        match self.threshold {
+            ForceThreshold::ForceN(f) => {
+                check_range(&format!("{field}.threshold.force_n"), f, 0.05, 20.0, "N")?
+            }
+            ForceThreshold::Adc(a) => check_range_u32(
+                &format!("{field}.threshold.adc"),
+                u32::from(a),
+                1,
+                u32::from(u16::MAX),
+            )?,
         }
-        check(
-            self.trigger_samples >= 1,
+        check_range_u32(
+            &format!("{field}.dead_zone_counts"),
+            u32::from(self.dead_zone_counts),
+            0,
+            100,
+        )?;
+        check_range_u32(
+            &format!("{field}.baseline_adc"),
+            u32::from(self.baseline_adc),
+            0,
+            1000,
+        )?;
+        check_range_u32(
             &format!("{field}.trigger_samples"),
-            "an integer >= 1",
             self.trigger_samples,
+            1,
+            20,
         )
     }
 }

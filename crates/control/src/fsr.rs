@@ -31,7 +31,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check, finite_pos, ControlError};
+use crate::error::{check_range, check_range_u32, ControlError};
 
 /// R_M of the paper's "Hardware design" section, Ω.
 pub const R_M_HARDWARE_DESIGN_OHM: f64 = 10_000.0;
@@ -188,44 +188,26 @@ impl FsrConfig {
         }
     }
 
-    /// Checks every field; `field` is the path of this value in the configuration.
+    /// Checks every field against its safe range; `field` is the path of this value in the
+    /// configuration. Ranges: `adc.bits` 8..=16, `adc.v_ref_v` 0.5..=12 V,
+    /// `divider.v_plus_v` 0.5..=24 V, `divider.r_m_ohm` 100..=1e6 Ω, `model.k_ohm` 10..=1e7 Ω,
+    /// `model.alpha` 0.1..=5; the calibration table as [`validate_calibration`].
     pub fn validate(&self, field: &str) -> Result<(), ControlError> {
-        check(
-            (1..=16).contains(&self.adc.bits),
+        check_range_u32(
             &format!("{field}.adc.bits"),
-            "an integer in 1..=16",
-            self.adc.bits,
+            u32::from(self.adc.bits),
+            8,
+            16,
         )?;
-        check(
-            finite_pos(self.adc.v_ref_v),
-            &format!("{field}.adc.v_ref_v"),
-            "a finite voltage > 0",
-            self.adc.v_ref_v,
-        )?;
-        check(
-            finite_pos(self.divider.v_plus_v),
-            &format!("{field}.divider.v_plus_v"),
-            "a finite voltage > 0",
-            self.divider.v_plus_v,
-        )?;
-        check(
-            finite_pos(self.divider.r_m_ohm),
-            &format!("{field}.divider.r_m_ohm"),
-            "a finite resistance > 0",
-            self.divider.r_m_ohm,
-        )?;
-        check(
-            finite_pos(self.model.k_ohm),
-            &format!("{field}.model.k_ohm"),
-            "a finite resistance > 0",
-            self.model.k_ohm,
-        )?;
-        check(
-            finite_pos(self.model.alpha),
-            &format!("{field}.model.alpha"),
-            "a finite value > 0",
-            self.model.alpha,
-        )?;
+        for (n, v, lo, hi, unit) in [
+            ("adc.v_ref_v", self.adc.v_ref_v, 0.5, 12.0, "V"),
+            ("divider.v_plus_v", self.divider.v_plus_v, 0.5, 24.0, "V"),
+            ("divider.r_m_ohm", self.divider.r_m_ohm, 100.0, 1e6, "Ω"),
+            ("model.k_ohm", self.model.k_ohm, 10.0, 1e7, "Ω"),
+            ("model.alpha", self.model.alpha, 0.1, 5.0, ""),
+        ] {
+            check_range(&format!("{field}.{n}"), v, lo, hi, unit)?;
+        }
         validate_calibration(&self.calibration, self.adc.max_count())
     }
 

@@ -14,7 +14,8 @@
 //! | push-button mode, debouncing | [`button`] | Sec. II-D |
 //! | grasp cycle (closing, holding, releasing) | [`cycle`] | Sec. II-D, III |
 //! | velocity PID, limits (S, 90 = stop) | [`servo`] | Sec. II-C |
-//! | safety supervisor | [`supervisor`] | — |
+//! | safety supervisor, fault × phase reaction table | [`supervisor`] | — |
+//! | run outcomes and exit codes | [`outcome`] | — |
 //! | simulated glove | [`glove_sim`] | Sec. II-B |
 //! | the combined controller | [`controller`] | — |
 //! | scripted inputs | [`script`] | — |
@@ -36,6 +37,7 @@ pub mod event;
 pub mod force;
 pub mod fsr;
 pub mod glove_sim;
+pub mod outcome;
 pub mod script;
 pub mod servo;
 pub mod supervisor;
@@ -49,7 +51,11 @@ pub use controller::{
 pub use cycle::MotionRequest;
 pub use error::ControlError;
 pub use event::{Event, EventKind, ModeState, Phase, Reason};
-pub use supervisor::{Fault, FaultSet, FrameInfo, SupervisorState};
+pub use outcome::RunOutcome;
+pub use supervisor::{
+    reaction, reaction_table_markdown, Fault, FaultSet, FaultSource, FrameInfo, Reaction,
+    SafetyInputs, SupervisorState,
+};
 
 /// Tolerance on time comparisons against configured durations, s (absorbs floating-point
 /// accumulation in the caller's clock: a 3 s delay elapses at 3.0 s, also when 3.0 is reached by

@@ -27,7 +27,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::cycle::MotionRequest;
-use crate::error::{check, finite_nonneg, finite_pos, ControlError};
+use crate::error::{check, check_range, ControlError};
 
 /// The stationary command.
 pub const SERVO_STOP: u8 = 90;
@@ -95,61 +95,55 @@ impl Default for ServoConfig {
 }
 
 impl ServoConfig {
-    /// Checks every field; `field` is the path of this value in the configuration.
+    /// Checks every field against its safe range; `field` is the path of this value in the
+    /// configuration. Ranges: `max_velocity_per_s` 0.05..=5 /s, `kp` 0..=1000, `ki` 0..=10000,
+    /// `kd` 0..=100, `integral_limit` 0..=90, `velocity_filter_s` 0..=0.5 s, `slew_per_s`
+    /// 10..=100000 /s, `closure_min` 0..=0.5, `closure_max` 0.5..=1 (above `closure_min`),
+    /// `force_limit_n` 0.5..=30 N (ADL grasps need ≤ 15 N), `approach_time_s` 0..=1 s,
+    /// `force_slow_band_n` 0..=`force_limit_n`, `min_approach_velocity_per_s` 0..=0.5 /s.
     pub fn validate(&self, field: &str) -> Result<(), ControlError> {
         let f = |n: &str| format!("{field}.{n}");
-        check(
-            finite_pos(self.max_velocity_per_s),
-            &f("max_velocity_per_s"),
-            "a finite value > 0",
-            self.max_velocity_per_s,
-        )?;
-        for (n, v) in [
-            ("kp", self.kp),
-            ("ki", self.ki),
-            ("kd", self.kd),
-            ("integral_limit", self.integral_limit),
-            ("velocity_filter_s", self.velocity_filter_s),
-        ] {
-            check(finite_nonneg(v), &f(n), "a finite value >= 0", v)?;
-        }
-        check(
-            finite_pos(self.slew_per_s),
-            &f("slew_per_s"),
-            "a finite value > 0",
-            self.slew_per_s,
-        )?;
-        check(
-            self.closure_min.is_finite() && self.closure_min >= 0.0,
-            &f("closure_min"),
-            "a value in 0..closure_max",
-            self.closure_min,
-        )?;
-        check(
-            self.closure_max.is_finite()
-                && self.closure_max <= 1.0
-                && self.closure_max > self.closure_min,
-            &f("closure_max"),
-            "a value in (closure_min, 1]",
-            self.closure_max,
-        )?;
-        check(
-            finite_pos(self.force_limit_n),
-            &f("force_limit_n"),
-            "a finite force > 0",
-            self.force_limit_n,
-        )?;
-        for (n, v) in [
-            ("approach_time_s", self.approach_time_s),
-            ("force_slow_band_n", self.force_slow_band_n),
+        for (n, v, lo, hi, unit) in [
+            (
+                "max_velocity_per_s",
+                self.max_velocity_per_s,
+                0.05,
+                5.0,
+                "/s",
+            ),
+            ("kp", self.kp, 0.0, 1000.0, ""),
+            ("ki", self.ki, 0.0, 10_000.0, ""),
+            ("kd", self.kd, 0.0, 100.0, ""),
+            ("integral_limit", self.integral_limit, 0.0, 90.0, ""),
+            ("velocity_filter_s", self.velocity_filter_s, 0.0, 0.5, "s"),
+            ("slew_per_s", self.slew_per_s, 10.0, 100_000.0, "/s"),
+            ("closure_min", self.closure_min, 0.0, 0.5, ""),
+            ("closure_max", self.closure_max, 0.5, 1.0, ""),
+            ("force_limit_n", self.force_limit_n, 0.5, 30.0, "N"),
+            ("approach_time_s", self.approach_time_s, 0.0, 1.0, "s"),
+            (
+                "force_slow_band_n",
+                self.force_slow_band_n,
+                0.0,
+                self.force_limit_n,
+                "N",
+            ),
             (
                 "min_approach_velocity_per_s",
                 self.min_approach_velocity_per_s,
+                0.0,
+                0.5,
+                "/s",
             ),
         ] {
-            check(finite_nonneg(v), &f(n), "a finite value >= 0", v)?;
+            check_range(&f(n), v, lo, hi, unit)?;
         }
-        Ok(())
+        check(
+            self.closure_max > self.closure_min,
+            &f("closure_max"),
+            "a value above closure_min",
+            self.closure_max,
+        )
     }
 }
 

@@ -1,11 +1,12 @@
 //! End-to-end tests of `Controller` with the simulated glove and a fake clock (plain f64 s).
 
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig, SimObject};
+use exograsp_control::reaction;
 use exograsp_control::script::{Script, ScriptPlayer};
 use exograsp_control::tau::TauModel;
 use exograsp_control::{
     ActuatorStatus, Buttons, Controller, ControllerConfig, DepthInput, Event, EventKind, Fault,
-    FrameInfo, Inputs, ModeKind, Phase, Reason, SupervisorState, UserCommands,
+    FrameInfo, Inputs, ModeKind, Phase, Reaction, Reason, SupervisorState, UserCommands,
 };
 use exograsp_core::{Cluster, Detection, StageTimes, Status, Target};
 use proptest::prelude::*;
@@ -66,6 +67,10 @@ struct Rig {
     z_mm: Option<f64>,
     frames_on: bool,
     frame_override: Option<u64>,
+    /// Content fingerprint of the next frames (None = every frame differs, a live camera).
+    content_override: Option<u64>,
+    /// Every valid pixel of the next frames at one depth.
+    constant_depth: bool,
     valid_fraction: f64,
     fsr_override: Option<u16>,
     estop: bool,
@@ -88,6 +93,8 @@ impl Rig {
             z_mm: Some(700.0),
             frames_on: true,
             frame_override: None,
+            content_override: None,
+            constant_depth: false,
             valid_fraction: 0.9,
             fsr_override: None,
             estop: false,
@@ -114,9 +121,17 @@ impl Rig {
         let total = 640 * 480;
         let depth = new_frame.then(|| DepthInput {
             info: FrameInfo {
-                frame: self.frame_override.unwrap_or(self.frame),
-                valid_pixels: (self.valid_fraction * total as f64) as usize,
-                total_pixels: total,
+                fingerprint: Some(self.content_override.unwrap_or(0x5eed_0000 + self.frame)),
+                depth_range_mm: Some(if self.constant_depth {
+                    (1000.0, 1000.0)
+                } else {
+                    (300.0, 1500.0)
+                }),
+                ..FrameInfo::from_counts(
+                    self.frame_override.unwrap_or(self.frame),
+                    (self.valid_fraction * total as f64) as usize,
+                    total,
+                )
             },
             detection: &det,
         });
@@ -289,12 +304,14 @@ fn release_command_releases() {
     );
 }
 
-/// Every fault while holding → released and disarmed, latched, no automatic re-arm; re-arm is
-/// refused while the condition persists and accepted once it is gone.
+/// Every fault while holding gets the reaction of the table: camera and FSR faults keep the
+/// hold (servo 90) and alert, invalid frames (expected at close range) only alert, actuator
+/// faults and the e-stop open. Latched, no automatic re-arm; the wearer's release always works;
+/// re-arm is refused while the condition persists and accepted once it is gone.
 #[test]
-fn every_fault_enters_the_safe_state_without_auto_rearm() {
+fn every_fault_while_holding_gets_its_documented_reaction() {
     type Inject = fn(&mut Rig, bool);
-    let cases: [(Fault, Inject); 8] = [
+    let cases: [(Fault, Inject); 10] = [
         (Fault::StaleDepth, |r, on| r.frames_on = !on),
         (Fault::FrameRepeated, |r, on| {
             r.frame_override = on.then_some(r.frame)
@@ -302,6 +319,10 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         (Fault::FrameOutOfOrder, |r, on| {
             r.frame_override = on.then_some(1)
         }),
+        (Fault::FrameFrozen, |r, on| {
+            r.content_override = on.then_some(42)
+        }),
+        (Fault::DepthImplausible, |r, on| r.constant_depth = on),
         (Fault::InvalidFrame, |r, on| {
             r.valid_fraction = if on { 0.05 } else { 0.9 }
         }),
@@ -317,6 +338,7 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         (Fault::EStop, |r, on| r.estop = on),
     ];
     for (fault, inject) in cases {
+        let expected = reaction(fault, Phase::Holding);
         let mut r = Rig::vision();
         r.arm();
         r.approach_until_closing();
@@ -325,35 +347,77 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         let closed = r.glove.status().closure;
         assert!(closed > 0.7);
         let n_before = r.commands.len();
+        let t_inject = r.t;
         inject(&mut r, true);
         r.run(4.0);
-        // Safe state: faulted (disarmed), released, glove open, never a closing command.
         let st = r.ctrl.state();
-        assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+        assert!(
+            r.commands[n_before..].iter().all(|c| c.1 <= 90),
+            "{fault:?}: closing command after the fault"
+        );
+        let fault_event = r
+            .events
+            .iter()
+            .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+            .unwrap_or_else(|| panic!("{fault:?}: no fault event: {:#?}", r.events));
+        // Detection → reaction within 100 ms: the state change is logged in the same step.
+        assert!(fault_event.time_s - t_inject < 1.0, "{fault:?}");
+        match expected {
+            Reaction::AlertOnly => {
+                assert_eq!(st.supervisor, SupervisorState::Armed, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Holding, "{fault:?}");
+                assert!((r.glove.status().closure - closed).abs() < 0.01);
+                continue;
+            }
+            Reaction::KeepHoldingAndAlert => {
+                assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Holding, "{fault:?}: the hold is kept");
+                assert!(
+                    (r.glove.status().closure - closed).abs() < 0.01,
+                    "{fault:?}: {:?}",
+                    r.glove.status()
+                );
+                assert!(
+                    r.commands[n_before..].iter().all(|c| c.1 == 90),
+                    "{fault:?}"
+                );
+                // The wearer's release always works.
+                r.release_button = true;
+                r.run(0.1);
+                r.release_button = false;
+                r.run(4.0);
+                assert_eq!(r.phase(), Phase::Idle, "{fault:?}");
+                assert!(r.glove.status().closure < 0.1, "{fault:?}");
+            }
+            Reaction::Open | Reaction::Stop => {
+                assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Idle, "{fault:?}");
+                assert!(r.glove.status().closure < 0.1, "{fault:?}");
+                let released = r.mode_transitions().iter().any(|m| {
+                    m.1 == Phase::Holding
+                        && m.2 == Phase::Releasing
+                        && matches!(&m.3, Reason::Fault { fault: f, .. } if *f == fault)
+                });
+                assert!(released, "{fault:?}");
+            }
+        }
+        let st = r.ctrl.state();
         assert!(
             st.latched_faults.contains(fault),
             "{fault:?}: {:?}",
             st.latched_faults
         );
-        assert_eq!(st.mode.phase, Phase::Idle, "{fault:?}");
-        assert!(
-            r.glove.status().closure < 0.1 || fault == Fault::ActuatorHeartbeatLost,
-            "{fault:?}: {:?}",
-            r.glove.status()
-        );
-        assert!(
-            r.commands[n_before..].iter().all(|c| c.1 <= 90),
-            "{fault:?}: closing command while faulted"
-        );
-        let released = r
-            .mode_transitions()
-            .iter()
-            .any(|m| m.1 == Phase::Holding && m.2 == Phase::Releasing && m.3 == Reason::SafeState);
-        assert!(released, "{fault:?}");
-        let fault_event = r.events.iter().find(|e| {
-            matches!(&e.kind, EventKind::Supervisor { from: SupervisorState::Armed, to: SupervisorState::Faulted, reason: Reason::Fault { fault: f, .. } } if *f == fault)
+        let to_faulted = r.events.iter().find(|e| {
+            matches!(
+                &e.kind,
+                EventKind::Supervisor {
+                    from: SupervisorState::Armed,
+                    to: SupervisorState::Faulted,
+                    ..
+                }
+            )
         });
-        assert!(fault_event.is_some(), "{fault:?}: {:#?}", r.events);
+        assert!(to_faulted.is_some(), "{fault:?}: {:#?}", r.events);
         // Re-arm refused while the condition is active.
         let out = r.arm();
         assert_eq!(out.state.supervisor, SupervisorState::Faulted, "{fault:?}");
@@ -595,7 +659,7 @@ proptest! {
             let fsr = [adc.max(s.fsr_adc)];
             let inputs = Inputs {
                 depth: new_frame.then_some(DepthInput {
-                    info: FrameInfo { frame, valid_pixels: if cmd == 1 { 0 } else { 100 }, total_pixels: 100 },
+                    info: FrameInfo::from_counts(frame, if cmd == 1 { 0 } else { 100 }, 100),
                     detection: &det,
                 }),
                 fsr_adc: &fsr,

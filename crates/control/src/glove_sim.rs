@@ -6,6 +6,10 @@
 //! ```text
 //! v_cmd  = v_max · (S − 90)/90            (0 inside ±deadband of 90; 0 when disabled)
 //! v_cmd ← v_cmd · max(0, 1 − F/F_stall)   when closing in contact (linear torque–speed curve)
+//! F_pred = F + max(0, dF/dt) · T         (the force once the servo lag has coasted out)
+//! v_cmd ← v_cmd · clamp((F_lim − F_pred)/band, floor, 1), 0 at F_pred ≥ F_lim
+//!                                         when closing with the actuator's own force limit
+//!                                         (the firmware's `fsr_limit_adc`, at the sub-step rate)
 //! v     ← v + (v_cmd − v)(1 − e^(−dt/T))  (first-order servo lag)
 //! c     ← clamp(c + v·dt, 0, 1)           (tendon closure; mechanical stops at 0 and 1)
 //! F      = k · max(0, c − c_contact)      (contact force, linear stiffness)
@@ -42,6 +46,19 @@ pub struct GloveSimConfig {
     pub open_aperture_mm: f64,
     /// The heartbeat counter increments every this many seconds. Default 0.05 s.
     pub heartbeat_period_s: f64,
+    /// The actuator's own force limit, N, acting on the true contact force at every sub-step
+    /// whatever the host commands (the board firmware's limit on its local FSR); `None` = the
+    /// bare plant. Default 10.5 N: a backstop 5 % above the controller's default
+    /// `servo.force_limit_n` (10 N), so the host's limit acts first and the force stays within
+    /// +10 % of it whatever the host does.
+    pub force_limit_n: Option<f64>,
+    /// Below the limit, closing slows down linearly over this fraction of it (on the predicted
+    /// force, so the lag is already accounted for). Default 0.1: the backstop leaves the
+    /// controller's own slow-down (`servo.force_slow_band_n`) alone.
+    pub force_slow_band_fraction: f64,
+    /// Smallest closing speed fraction inside the band (so the limit is still reached).
+    /// Default 0.1.
+    pub force_slow_floor: f64,
     /// The FSR circuit turning force into ADC counts.
     pub fsr: FsrConfig,
 }
@@ -56,6 +73,9 @@ impl Default for GloveSimConfig {
             stiffness_n: 150.0,
             open_aperture_mm: 120.0,
             heartbeat_period_s: 0.05,
+            force_limit_n: Some(10.5),
+            force_slow_band_fraction: 0.1,
+            force_slow_floor: 0.1,
             fsr: FsrConfig::default(),
         }
     }
@@ -125,6 +145,7 @@ pub struct GloveSim {
     heartbeat_accum_s: f64,
     heartbeat_running: bool,
     enabled: bool,
+    prev_force_n: f64,
 }
 
 impl GloveSim {
@@ -140,6 +161,7 @@ impl GloveSim {
             heartbeat_accum_s: 0.0,
             heartbeat_running: true,
             enabled: true,
+            prev_force_n: 0.0,
         }
     }
 
@@ -202,8 +224,23 @@ impl GloveSim {
                 self.cfg.max_velocity_per_s * u / 90.0
             };
             let f = self.contact_force_n();
+            let rate = if h > 0.0 {
+                ((f - self.prev_force_n) / h).max(0.0)
+            } else {
+                0.0
+            };
+            self.prev_force_n = f;
             if v_cmd > 0.0 && f > 0.0 {
                 v_cmd *= (1.0 - f / self.cfg.stall_force_n).max(0.0);
+                if let Some(lim) = self.cfg.force_limit_n {
+                    let band = (self.cfg.force_slow_band_fraction * lim).max(1e-9);
+                    let f_pred = f + rate * self.cfg.time_constant_s;
+                    v_cmd *= if f_pred >= lim {
+                        0.0
+                    } else {
+                        ((lim - f_pred) / band).clamp(self.cfg.force_slow_floor, 1.0)
+                    };
+                }
             }
             let a = if self.cfg.time_constant_s > 0.0 {
                 1.0 - (-h / self.cfg.time_constant_s).exp()
@@ -259,7 +296,11 @@ mod tests {
         };
         let obj = SimObject::from_extent_mm([190.0, 60.0, 36.0], 120.0);
         assert!((obj.contact_closure - 0.7).abs() < 1e-12);
-        let mut g = GloveSim::new(cfg);
+        // The bare plant (no actuator force limit): closes until it stalls.
+        let mut g = GloveSim::new(GloveSimConfig {
+            force_limit_n: None,
+            ..cfg
+        });
         g.set_object(Some(obj));
         let mut s = g.status();
         assert_eq!(s.fsr_adc, 0);
@@ -273,6 +314,49 @@ mod tests {
         );
         assert!(s.velocity_per_s.abs() < 1e-6, "{s:?}");
         assert!(s.fsr_adc > 900, "{s:?}");
+    }
+
+    #[test]
+    fn actuator_force_limit_holds_within_10_percent_at_full_command() {
+        let mut g = GloveSim::new(GloveSimConfig::default());
+        g.set_object(Some(SimObject {
+            contact_closure: 0.3,
+        }));
+        let mut f_max: f64 = 0.0;
+        for _ in 0..500 {
+            f_max = f_max.max(g.step(0.01, 180).contact_force_n);
+        }
+        assert!((9.5..=11.0).contains(&f_max), "{f_max}");
+        // Slower as the force rises: the velocity at 9.5 N is below half the free velocity.
+        let mut g = GloveSim::new(GloveSimConfig::default());
+        g.set_object(Some(SimObject {
+            contact_closure: 0.3,
+        }));
+        let mut v_near_limit = None;
+        for _ in 0..500 {
+            let s = g.step(0.01, 180);
+            if s.contact_force_n >= 9.5 && v_near_limit.is_none() {
+                v_near_limit = Some(s.velocity_per_s);
+            }
+        }
+        assert!(v_near_limit.unwrap() < 0.35, "{v_near_limit:?}");
+    }
+
+    proptest::proptest! {
+        /// Whatever the command sequence, the actuator's own limit holds the force below
+        /// 1.1 × the limit.
+        #[test]
+        fn force_never_exceeds_the_limit_by_10_percent(
+            cmds in proptest::collection::vec((0u8..=180, 0.001f64..0.05), 1..400),
+            contact in 0.0f64..0.9,
+        ) {
+            let mut g = GloveSim::new(GloveSimConfig::default());
+            g.set_object(Some(SimObject { contact_closure: contact }));
+            for (c, dt) in cmds {
+                let s = g.step(dt, c);
+                proptest::prop_assert!(s.contact_force_n <= 11.0, "{s:?}");
+            }
+        }
     }
 
     #[test]

@@ -425,10 +425,14 @@ pub struct SupervisorConfig {
     /// The motor counts as loaded when the measured closure velocity is below this fraction of
     /// the unloaded velocity of its command. Default 0.4. Range 0.05..=0.9.
     pub loaded_velocity_fraction: f64,
+    /// … or below this fraction of the best velocity ratio seen since `effort_settle_s` in this
+    /// close (the glove's own free motion, whatever its servo model error). Default 0.85
+    /// (≈5 N of contact on the simulated glove). Range 0.3..=0.95.
+    pub loaded_relative_fraction: f64,
     /// The load check starts this long after closing began (servo lag and slew), s.
     /// Default 0.25 s. Range 0.05..=1 s.
     pub effort_settle_s: f64,
-    /// Loaded with no force for this long is `fsr_open`, s. Default 0.05 s. Range 0.01..=0.5 s.
+    /// Loaded with no force for this long is `fsr_open`, s. Default 0.02 s. Range 0.01..=0.5 s.
     pub fsr_plausibility_time_s: f64,
     /// An unchanged reading over this much closure travel while closing is `fsr_stuck`.
     /// Default 0.1 (15 N of contact at the simulated glove's stiffness). Range 0.02..=0.5.
@@ -460,8 +464,9 @@ impl Default for SupervisorConfig {
             fsr_max_jump_n: 8.0,
             fsr_open_force_n: 0.2,
             loaded_velocity_fraction: 0.4,
+            loaded_relative_fraction: 0.85,
             effort_settle_s: 0.25,
-            fsr_plausibility_time_s: 0.05,
+            fsr_plausibility_time_s: 0.02,
             fsr_stuck_closure_delta: 0.1,
             fsr_stuck_min_adc: 5,
             release_confirm_timeout_s: 0.5,
@@ -511,6 +516,13 @@ impl SupervisorConfig {
                 self.loaded_velocity_fraction,
                 0.05,
                 0.9,
+                "",
+            ),
+            (
+                "loaded_relative_fraction",
+                self.loaded_relative_fraction,
+                0.3,
+                0.95,
                 "",
             ),
             ("effort_settle_s", self.effort_settle_s, 0.05, 1.0, "s"),
@@ -770,6 +782,7 @@ pub struct Supervisor {
     last_force_n: Option<f64>,
     jump: Option<(f64, f64)>,
     loaded_since_s: Option<f64>,
+    free_ratio: Option<f64>,
     stuck_ref: Option<(u16, f64)>,
     stuck: bool,
     release_progress: Option<(f64, f64)>,
@@ -805,6 +818,7 @@ impl Supervisor {
             last_force_n: None,
             jump: None,
             loaded_since_s: None,
+            free_ratio: None,
             stuck_ref: None,
             stuck: false,
             release_progress: None,
@@ -961,6 +975,7 @@ impl Supervisor {
         };
         if inp.phase != self.prev_phase {
             self.loaded_since_s = None;
+            self.free_ratio = None;
             self.stuck_ref = None;
             self.stuck = false;
             self.release_progress = None;
@@ -1086,11 +1101,21 @@ impl Supervisor {
             }
         }
         // Open: the motor is loaded but the FSR reads nothing (closing only).
-        let loaded = inp.phase == Phase::Closing
+        let mut loaded = false;
+        if inp.phase == Phase::Closing
             && now - inp.phase_since_s >= cfg.effort_settle_s
             && inp.closure.is_some()
             && inp.expected_velocity_per_s >= 0.1
-            && inp.velocity_per_s < cfg.loaded_velocity_fraction * inp.expected_velocity_per_s;
+        {
+            let ratio = inp.velocity_per_s / inp.expected_velocity_per_s;
+            loaded = ratio < cfg.loaded_velocity_fraction
+                || self
+                    .free_ratio
+                    .is_some_and(|r| ratio < cfg.loaded_relative_fraction * r);
+            if !loaded {
+                self.free_ratio = Some(self.free_ratio.map_or(ratio, |r| r.max(ratio)));
+            }
+        }
         if loaded {
             self.loaded_since_s.get_or_insert(now);
         } else {

@@ -1,9 +1,10 @@
 //! End-to-end tests of `Controller` with the simulated glove and a fake clock (plain f64 s).
 
+use exograsp_control::fsr::FsrConfig;
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig, SimObject};
-use exograsp_control::reaction;
 use exograsp_control::script::{Script, ScriptPlayer};
 use exograsp_control::tau::TauModel;
+use exograsp_control::{reaction, RunOutcome, SafetyInputs};
 use exograsp_control::{
     ActuatorStatus, Buttons, Controller, ControllerConfig, DepthInput, Event, EventKind, Fault,
     FrameInfo, Inputs, ModeKind, Phase, Reaction, Reason, SupervisorState, UserCommands,
@@ -76,6 +77,7 @@ struct Rig {
     estop: bool,
     release_button: bool,
     grasp_button: bool,
+    safety: SafetyInputs,
     events: Vec<Event>,
     commands: Vec<(f64, u8, SupervisorState)>,
 }
@@ -100,6 +102,7 @@ impl Rig {
             estop: false,
             release_button: false,
             grasp_button: false,
+            safety: SafetyInputs::default(),
             events: Vec::new(),
             commands: Vec::new(),
         }
@@ -147,7 +150,7 @@ impl Rig {
             estop: self.estop,
             commands,
         };
-        let out = self.ctrl.step(&inputs, self.t);
+        let out = self.ctrl.step_with(&inputs, &self.safety, self.t);
         self.glove.step(DT, out.servo_command);
         self.events.extend(out.events.iter().cloned());
         self.commands
@@ -264,7 +267,10 @@ fn closed_loop_one_close_after_the_delay_contact_hold_release() {
     );
     let reasons: Vec<_> = r.mode_transitions().into_iter().map(|m| m.3).collect();
     assert_eq!(reasons[1], Reason::DelayElapsed { delay_s: 3.0 });
-    assert!(matches!(reasons[2], Reason::ForceLimit { force_n } if force_n >= 10.0));
+    assert!(
+        matches!(reasons[2], Reason::ForceLimit { force_n } if force_n >= 10.0),
+        "{reasons:?}"
+    );
     assert_eq!(reasons[3], Reason::ReleaseButton);
     assert_eq!(reasons[4], Reason::Opened);
     // Servo commands within 0..=180 and the glove within the travel limits throughout.
@@ -676,6 +682,255 @@ proptest! {
             let g = glove.step(0.02, out.servo_command);
             prop_assert!((0.0..=1.0).contains(&g.closure));
             prop_assert!(g.closure <= 0.98 + 0.02, "{g:?}");
+        }
+    }
+}
+
+/// The first event of `fault` and the first servo command ≤ 90 / phase change after it.
+fn fault_time(r: &Rig, fault: Fault) -> Option<f64> {
+    r.events
+        .iter()
+        .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+        .map(|e| e.time_s)
+}
+
+/// The bare plant (no actuator force limit), so only the host's detection protects.
+fn bare_glove(r: &mut Rig) {
+    r.glove = GloveSim::new(GloveSimConfig {
+        force_limit_n: None,
+        ..GloveSimConfig::default()
+    });
+    r.glove
+        .set_object(Some(SimObject::from_extent_mm([190.0, 60.0, 36.0], 120.0)));
+}
+
+fn button_rig() -> Rig {
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Button,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r
+}
+
+fn press_grasp(r: &mut Rig) {
+    r.grasp_button = true;
+    r.run(0.05);
+    r.grasp_button = false;
+}
+
+/// An open FSR (reads 0) or one stuck at 3 N must not close the glove until it stalls: the
+/// host sees the motor's effort against the reading, stops (→ Holding) within 100 ms of the
+/// detection and the true force stays within +10 % of the limit.
+#[test]
+fn open_or_stuck_fsr_stops_the_close_before_the_force_limit() {
+    let cfg = FsrConfig::default();
+    for (fault, adc) in [
+        (Fault::FsrOpen, 0u16),
+        (Fault::FsrStuck, cfg.adc_from_force_n(3.0)),
+    ] {
+        let mut r = button_rig();
+        bare_glove(&mut r);
+        r.fsr_override = Some(adc);
+        r.arm();
+        assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+        press_grasp(&mut r);
+        assert_eq!(r.phase(), Phase::Closing, "{fault:?}");
+        let mut f_max: f64 = 0.0;
+        for _ in 0..400 {
+            r.step();
+            f_max = f_max.max(r.glove.status().contact_force_n);
+        }
+        let t = fault_time(&r, fault).unwrap_or_else(|| panic!("{fault:?}: {:#?}", r.events));
+        // Stop in the step of the detection: servo 90 from then on, phase Holding.
+        let after: Vec<_> = r.commands.iter().filter(|c| c.0 >= t).collect();
+        assert!(after.iter().all(|c| c.1 == 90), "{fault:?}");
+        assert!(r.mode_transitions().iter().any(|m| m.2 == Phase::Holding
+            && (m.0 - t).abs() < 0.1
+            && matches!(m.3, Reason::Fault { .. })));
+        assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+        assert!(f_max <= 11.0, "{fault:?}: true contact force {f_max} N");
+        eprintln!("{fault:?}: detected at {t:.2} s, peak true force {f_max:.1} N");
+    }
+}
+
+/// A reading at the rail at t = 0 prevents arming and closing; a 2-sample glitch is a fault.
+#[test]
+fn fsr_rail_at_start_and_two_sample_glitch() {
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Force,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r.fsr_override = Some(1022);
+    let out = r.arm();
+    assert_eq!(out.state.supervisor, SupervisorState::Disarmed);
+    assert!(out.events.iter().any(|e| matches!(&e.kind, EventKind::RearmRefused { active } if active.contains(&Fault::FsrAtRail))));
+    r.arm();
+    r.run(1.0);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+    assert!(r.commands.iter().all(|c| c.1 <= 90));
+
+    // Armed with a healthy FSR, then 2 samples at 1022: fault, never closing.
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Force,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r.fsr_override = Some(0);
+    assert_eq!(r.arm().state.supervisor, SupervisorState::Armed);
+    r.fsr_override = Some(1022);
+    r.step();
+    r.step();
+    r.fsr_override = Some(0);
+    r.run(1.0);
+    assert!(r.ctrl.state().latched_faults.contains(Fault::FsrAtRail));
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+}
+
+/// Camera faults by phase: a stale camera stops a close (→ Holding) in the step it is
+/// detected and cancels an armed countdown; invalid frames while closing only alert.
+#[test]
+fn camera_faults_by_phase() {
+    // Closing: stale → stop.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(0.2);
+    r.frames_on = false;
+    r.run(1.0);
+    let t = fault_time(&r, Fault::StaleDepth).unwrap();
+    let hold = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Holding)
+        .unwrap();
+    assert!(hold.0 - t < 0.1 && hold.0 >= t, "{hold:?} {t}");
+    assert!(r.commands.iter().filter(|c| c.0 >= t).all(|c| c.1 == 90));
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+    // Armed: stale → cancel.
+    let mut r = Rig::vision();
+    r.arm();
+    while r.phase() != Phase::Armed {
+        r.z_mm = Some(300.0);
+        r.step();
+    }
+    r.frames_on = false;
+    r.run(1.0);
+    let t = fault_time(&r, Fault::StaleDepth).unwrap();
+    let idle = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.1 == Phase::Armed && m.2 == Phase::Idle)
+        .unwrap();
+    assert!(idle.0 - t < 0.1 && idle.0 >= t);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+    // Closing: the object fills the view (invalid frames) → keeps closing to the force limit.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.valid_fraction = 0.01;
+    r.run(4.0);
+    assert!(fault_time(&r, Fault::InvalidFrame).is_some());
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+    assert_eq!(r.phase(), Phase::Holding);
+    assert!(matches!(
+        r.mode_transitions().last().unwrap().3,
+        Reason::ForceLimit { .. }
+    ));
+    // Idle: invalid frames → stop (faulted: no grasp may start).
+    let mut r = Rig::vision();
+    r.arm();
+    r.valid_fraction = 0.01;
+    r.run(0.5);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+}
+
+/// Actuator faults open: heartbeat loss while closing; a release the glove does not perform
+/// escalates to `release_not_confirmed` (actuator failure, exit code 4); a signal releases
+/// (exit code 5).
+#[test]
+fn actuator_faults_and_signal_open_and_escalate() {
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(0.2);
+    r.glove.set_heartbeat_running(false);
+    r.run(1.0);
+    let t = fault_time(&r, Fault::ActuatorHeartbeatLost).unwrap();
+    let rel = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Releasing)
+        .unwrap();
+    assert!(rel.0 - t < 0.1 && rel.0 >= t);
+
+    // Holding, then the motor dies: the release command does not move the glove.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(4.0);
+    assert_eq!(r.phase(), Phase::Holding);
+    r.glove.set_enabled(false);
+    r.step_with(UserCommands {
+        release: true,
+        ..Default::default()
+    });
+    r.run(1.0);
+    let t = fault_time(&r, Fault::ReleaseNotConfirmed).expect("release_not_confirmed");
+    let t_rel = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Releasing)
+        .unwrap()
+        .0;
+    assert!((t - t_rel - 0.5).abs() < 0.02, "{t} {t_rel}");
+    let st = r.ctrl.state();
+    assert_eq!(st.supervisor, SupervisorState::Faulted);
+    assert_eq!(RunOutcome::from_run(st.latched_faults, 0).exit_code(), 4);
+
+    // A signal while holding: release.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(4.0);
+    r.safety.signal = true;
+    r.run(3.0);
+    assert_eq!(r.phase(), Phase::Idle);
+    assert!(r.glove.status().closure < 0.1);
+    let st = r.ctrl.state();
+    assert_eq!(
+        RunOutcome::from_run(st.latched_faults, 0),
+        RunOutcome::Interrupted
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    /// Whatever the FSR reads (a scripted sequence overriding the glove's sensor) and whatever
+    /// the user does, the simulated glove's true force never exceeds 1.1 × the limit, and once
+    /// faulted nothing re-arms without an explicit arm.
+    #[test]
+    fn force_bounded_and_no_rearm_by_itself(
+        steps in proptest::collection::vec(
+            (prop_oneof![Just(None), (0u16..1100).prop_map(Some)], 0u8..30, 1usize..30),
+            1..60)
+    ) {
+        let mut r = button_rig();
+        for (fsr, cmd, n) in steps {
+            r.fsr_override = fsr;
+            for k in 0..n {
+                let before = r.ctrl.state().supervisor;
+                let arm = cmd == 1 && k == 0;
+                r.grasp_button = cmd == 2 || cmd == 3;
+                r.release_button = cmd == 4;
+                let out = r.step_with(UserCommands { arm, disarm: cmd == 5, release: cmd == 6 });
+                if before != SupervisorState::Armed && !arm {
+                    prop_assert_ne!(out.state.supervisor, SupervisorState::Armed);
+                }
+                prop_assert!(r.glove.status().contact_force_n <= 11.0, "{:?}", r.glove.status());
+            }
         }
     }
 }

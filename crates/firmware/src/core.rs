@@ -14,8 +14,18 @@
 //!    `slew_per_s` (steps back towards stop from the closing side are immediate); closing stops
 //!    at the `close_limit_permille` travel limit of the closure estimate, releasing stops at open;
 //!    servo commands closer than `min_command_interval_ms` are refused.
-//! 5. The FSR is sampled with the dead zone; a reading at a rail for `fsr_fault_ms` is a fault,
-//!    during which no contact is reported.
+//! 5. The FSR is sampled with the dead zone. Sensor faults (see [`crate::fsr`]): open (low rail
+//!    for `fsr_fault_ms`), short (high rail for `fsr_short_ms`: **disarms and releases**), stuck
+//!    (unchanged while closing), impossible jump (latched until re-armed). While any of them is
+//!    active no contact is reported and closing is refused (the servo stops; opening works).
+//! 9. Force limit: while closing, the reading predicted `fsr_lead_ms` ahead slows the close
+//!    linearly over the last `fsr_slow_band_adc` counts below `fsr_limit_adc` and stops it there
+//!    ([`flags::AT_FORCE_LIMIT`]), whatever the host commands.
+//! 10. A frozen board that resumes (no step or byte for longer than the watchdog window) ends
+//!     the session first: it releases, disarms, latches [`faults::HEARTBEAT_LOST`] and ignores
+//!     the commands queued during the freeze (they are answered `NotConnected`); the closure
+//!     estimate integrates at most one watchdog window of the old command (a hardware watchdog
+//!     stops the PWM on a real board).
 //! 6. Buttons are debounced; the release / e-stop button releases (and by default disarms) even
 //!    with the host gone, and while held every close (servo command, arm) is refused.
 //! 7. Duplicated and reordered host frames (by sequence number) are ignored; corrupt frames are
@@ -84,6 +94,7 @@ pub struct GloveCore {
     slew_credit_milli: u64,
     closure_upm: i64,
     at_close_limit: bool,
+    at_force_limit: bool,
     last_step_ms: Option<u64>,
     last_status_ms: u64,
     now_ms: u64,
@@ -121,6 +132,7 @@ impl GloveCore {
             slew_credit_milli: 0,
             closure_upm: 0,
             at_close_limit: false,
+            at_force_limit: false,
             last_step_ms: None,
             last_status_ms: 0,
             now_ms: 0,
@@ -160,6 +172,8 @@ impl GloveCore {
     /// Feeds bytes received from the host at `now_ms`; answers go to `tx`.
     pub fn receive(&mut self, bytes: &[u8], now_ms: u64, tx: &mut impl FrameSink) {
         self.now_ms = self.now_ms.max(now_ms);
+        // Bytes queued during a freeze must not revive an expired session.
+        self.expire_session_if_stale();
         for &b in bytes {
             match self.decoder.push(b) {
                 None => {}
@@ -224,6 +238,26 @@ impl GloveCore {
         self.begin_release();
     }
 
+    /// The heartbeat watchdog: no fresh valid host frame for `heartbeat_timeout_ms` ends the
+    /// session (release, disarm, latch `HEARTBEAT_LOST` if it was armed or holding).
+    fn expire_session_if_stale(&mut self) {
+        let timeout = u64::from(self.cfg.board.heartbeat_timeout_ms);
+        if self.connected && self.now_ms.saturating_sub(self.last_rx_ms) >= timeout {
+            self.connected = false;
+            self.last_heartbeat_ms = None;
+            if self.armed || self.motion == Motion::Hold {
+                self.faults |= faults::HEARTBEAT_LOST;
+            }
+            self.disarm_and_release();
+        }
+    }
+
+    fn fsr_blocks_closing(&self) -> bool {
+        self.faults
+            & (faults::FSR_OPEN | faults::FSR_SHORT | faults::FSR_STUCK | faults::FSR_IMPLAUSIBLE)
+            != 0
+    }
+
     fn handle_frame(&mut self, frame: Frame<HostMessage>, tx: &mut impl FrameSink) {
         let now = self.now_ms;
         let seq = frame.seq;
@@ -276,7 +310,8 @@ impl GloveCore {
                     self.nak(seq, NakReason::NoHeartbeat, tx);
                 } else {
                     self.armed = true;
-                    self.faults &= !(faults::HEARTBEAT_LOST | faults::ESTOP);
+                    self.faults &=
+                        !(faults::HEARTBEAT_LOST | faults::ESTOP | faults::FSR_IMPLAUSIBLE);
                     self.send(&BoardMessage::Ack { seq }, tx);
                 }
             }
@@ -346,9 +381,13 @@ impl GloveCore {
     pub fn step(&mut self, now_ms: u64, inputs: &Inputs, tx: &mut impl FrameSink) -> u8 {
         let now = now_ms.max(self.now_ms);
         self.now_ms = now;
-        let dt_ms = self.last_step_ms.map_or(0, |t| now.saturating_sub(t));
-        self.last_step_ms = Some(now);
         let b = self.cfg.board;
+        // A gap longer than the watchdog window is a freeze: integrate at most that window.
+        let dt_ms = self
+            .last_step_ms
+            .map_or(0, |t| now.saturating_sub(t))
+            .min(u64::from(b.heartbeat_timeout_ms));
+        self.last_step_ms = Some(now);
 
         // Closure estimate: integrate the command that was in force over the last interval.
         let speed = i64::from(self.output) - i64::from(SERVO_STOP);
@@ -373,29 +412,40 @@ impl GloveCore {
         }
 
         // FSR.
-        self.fsr.update(inputs.fsr_adc, now, &self.cfg);
-        self.faults &= !(faults::FSR_OPEN | faults::FSR_SHORT);
+        let closing = self.output > SERVO_STOP;
+        self.fsr.update(
+            inputs.fsr_adc,
+            now,
+            &self.cfg,
+            closing,
+            self.closure_permille(),
+        );
+        let was_short = self.faults & faults::FSR_SHORT != 0;
+        self.faults &= !(faults::FSR_OPEN | faults::FSR_SHORT | faults::FSR_STUCK);
         match self.fsr.fault() {
             Some(Rail::Low) => self.faults |= faults::FSR_OPEN,
             Some(Rail::High) => self.faults |= faults::FSR_SHORT,
             None => {}
         }
-
-        // Heartbeat watchdog.
-        if self.connected
-            && now.saturating_sub(self.last_rx_ms) >= u64::from(b.heartbeat_timeout_ms)
-        {
-            self.connected = false;
-            self.last_heartbeat_ms = None;
-            if self.armed || self.motion == Motion::Hold {
-                self.faults |= faults::HEARTBEAT_LOST;
-            }
+        if self.fsr.stuck() {
+            self.faults |= faults::FSR_STUCK;
+        }
+        if self.fsr.jumped() {
+            self.faults |= faults::FSR_IMPLAUSIBLE;
+        }
+        if !was_short && self.faults & faults::FSR_SHORT != 0 {
+            // A shorted sensor reads as maximum force: nothing it says can be trusted.
             self.disarm_and_release();
         }
+
+        // Heartbeat watchdog.
+        self.expire_session_if_stale();
 
         // Desired command.
         let close_limit_upm = i64::from(b.close_limit_permille) * 1000;
         self.at_close_limit = false;
+        self.at_force_limit = false;
+        let fsr_blocks = self.fsr_blocks_closing();
         let desired = match self.motion {
             Motion::Open => SERVO_STOP,
             Motion::Releasing { open_since_ms } => {
@@ -419,6 +469,10 @@ impl GloveCore {
                 if t > SERVO_STOP && self.closure_upm >= close_limit_upm {
                     self.at_close_limit = true;
                     SERVO_STOP
+                } else if t > SERVO_STOP && fsr_blocks {
+                    SERVO_STOP
+                } else if t > SERVO_STOP && self.cfg.fsr_limit_adc > 0 {
+                    self.force_limited(t)
                 } else if t < SERVO_STOP && self.closure_upm == 0 {
                     SERVO_STOP
                 } else {
@@ -456,6 +510,26 @@ impl GloveCore {
         self.output
     }
 
+    /// A closing command `t` under the force limit: stop at the limit (on the predicted
+    /// reading), slowed linearly over the band below it (at least 1/10 of the speed).
+    fn force_limited(&mut self, t: u8) -> u8 {
+        let limit = u32::from(self.cfg.fsr_limit_adc);
+        let pred = self.fsr.predicted_adc(self.cfg.fsr_lead_ms);
+        if pred >= limit {
+            self.at_force_limit = true;
+            return SERVO_STOP;
+        }
+        let band = u32::from(self.cfg.fsr_slow_band_adc);
+        let speed = u32::from(t - SERVO_STOP);
+        if band == 0 || pred + band <= limit {
+            return t;
+        }
+        let scaled = (speed * (limit - pred) / band)
+            .max(speed.div_ceil(10))
+            .max(1);
+        SERVO_STOP + scaled.min(speed) as u8
+    }
+
     /// The current status.
     pub fn status(&self) -> Status {
         let mut f = 0u16;
@@ -475,6 +549,7 @@ impl GloveCore {
         set(flags::RELEASE_BUTTON, self.release.is_down());
         set(flags::FSR_CONTACT, self.fsr.contact());
         set(flags::AT_CLOSE_LIMIT, self.at_close_limit);
+        set(flags::AT_FORCE_LIMIT, self.at_force_limit);
         let servo_target = match self.motion {
             Motion::Hold => self.target,
             Motion::Releasing { .. } if self.output != SERVO_STOP || self.closure_upm > 0 => {

@@ -38,8 +38,10 @@ impl Rig {
             decoder: FrameDecoder::new(),
             seq: 100,
             now: 0,
+            // An unloaded FSR: within the dead zone of the rest reading (a reading claiming
+            // contact that never changes while the glove closes would be a stuck sensor).
             inputs: Inputs {
-                fsr_adc: 20,
+                fsr_adc: 3,
                 ..Inputs::default()
             },
             output: SERVO_STOP,
@@ -502,4 +504,141 @@ proptest! {
         let blocks = stream.split(|&b| b == 0).filter(|s| !s.is_empty()).count() as u32;
         prop_assert_eq!(after.bad_frames() - before.bad_frames(), blocks);
     }
+}
+
+/// The simulated fingertip of `exograsp virtual-mcu`: rest + 4 counts per ‰ past contact.
+fn glove_fsr(closure_permille: u16, contact_permille: u16) -> u16 {
+    3 + closure_permille.saturating_sub(contact_permille) * 4
+}
+
+/// Steps the rig with the simulated fingertip for `ms`, keeping the host alive; returns the
+/// largest FSR reading seen.
+fn close_on_object(rig: &mut Rig, ms: u64, contact_permille: u16) -> u16 {
+    let mut max_adc = 0;
+    for k in 0..ms {
+        rig.inputs.fsr_adc = glove_fsr(rig.core.closure_permille(), contact_permille);
+        max_adc = max_adc.max(rig.inputs.fsr_adc);
+        rig.advance(1);
+        if k % 100 == 0 {
+            rig.send(HostMessage::Heartbeat);
+        }
+    }
+    max_adc
+}
+
+#[test]
+fn force_limit_holds_within_10_percent_whatever_the_host_commands() {
+    let fw = FirmwareConfig::default();
+    let mut rig = Rig::new(BoardConfig::default());
+    rig.arm();
+    rig.send(HostMessage::ServoCommand { command: 180 });
+    let max_adc = close_on_object(&mut rig, 3000, 600);
+    // 940 counts = 11 N (+10 %) with the paper's divider and the FSR 402 model; 934 = 10 N.
+    assert!(max_adc <= 939, "overshoot: {max_adc}");
+    assert!(
+        max_adc + 10 >= fw.fsr_limit_adc,
+        "reaches the limit: {max_adc}"
+    );
+    assert_eq!(rig.output, SERVO_STOP, "stopped at the limit");
+    assert!(rig.status().has_flag(flags::AT_FORCE_LIMIT));
+    // The close slows down in the band below the limit.
+    let mut rig = Rig::new(BoardConfig::default());
+    rig.arm();
+    rig.send(HostMessage::ServoCommand { command: 180 });
+    let mut in_band = Vec::new();
+    for _ in 0..3000 {
+        rig.inputs.fsr_adc = glove_fsr(rig.core.closure_permille(), 600);
+        rig.advance(1);
+        if rig.inputs.fsr_adc + fw.fsr_slow_band_adc / 2 > fw.fsr_limit_adc {
+            in_band.push(rig.output);
+        }
+        if rig.now % 100 == 0 {
+            rig.send(HostMessage::Heartbeat);
+        }
+    }
+    assert!(
+        !in_band.is_empty() && in_band.iter().all(|&c| c < 150),
+        "{in_band:?}"
+    );
+}
+
+#[test]
+fn fsr_short_disarms_and_releases_a_two_sample_glitch_is_enough() {
+    let mut rig = Rig::new(BoardConfig::default());
+    rig.arm();
+    rig.send(HostMessage::ServoCommand { command: 150 });
+    rig.advance(200);
+    assert!(rig.output > SERVO_STOP);
+    rig.inputs.fsr_adc = 1022;
+    rig.advance(2);
+    rig.inputs.fsr_adc = 3;
+    rig.advance(1);
+    assert!(!rig.core.is_armed(), "disarmed by the short");
+    rig.advance(20);
+    assert!(rig.output < SERVO_STOP, "releasing");
+    let s = rig.status();
+    assert!(s.has_fault(faults::FSR_IMPLAUSIBLE), "{s:?}");
+}
+
+#[test]
+fn stuck_or_open_fsr_refuses_closing() {
+    // Stuck at 300 counts while closing: stopped after 100 ‰ of travel.
+    let mut rig = Rig::new(BoardConfig::default());
+    rig.arm();
+    rig.inputs.fsr_adc = 300;
+    rig.advance(1);
+    rig.send(HostMessage::ServoCommand { command: 180 });
+    for k in 0..1000 {
+        rig.advance(1);
+        if k % 100 == 0 {
+            rig.send(HostMessage::Heartbeat);
+        }
+    }
+    assert_eq!(rig.output, SERVO_STOP);
+    let c = rig.core.closure_permille();
+    assert!((100..=130).contains(&c), "{c}");
+    assert!(rig.status().has_fault(faults::FSR_STUCK));
+    // Open (reads 0): closing refused once the fault is there; opening still works.
+    let mut rig = Rig::new(BoardConfig::default());
+    rig.arm();
+    rig.inputs.fsr_adc = 0;
+    rig.advance(300);
+    rig.send(HostMessage::Heartbeat);
+    rig.send(HostMessage::ServoCommand { command: 180 });
+    rig.advance(100);
+    assert_eq!(rig.max_output, SERVO_STOP);
+    assert!(rig.status().has_fault(faults::FSR_OPEN));
+}
+
+#[test]
+fn a_board_resuming_from_a_freeze_drops_the_queued_commands() {
+    let cfg = BoardConfig::default();
+    let mut rig = Rig::new(cfg);
+    rig.arm();
+    rig.send(HostMessage::ServoCommand { command: 140 });
+    rig.advance(360);
+    let before = rig.core.closure_permille();
+    assert!(before > 0);
+    // Frozen for 5 s: no step, no byte. The host's close command and heartbeat were queued.
+    rig.now += 5000;
+    let r = rig.send(HostMessage::Heartbeat);
+    assert_eq!(nak(&r), Some(NakReason::NotConnected), "{r:?}");
+    let r = rig.send(HostMessage::ServoCommand { command: 180 });
+    assert_eq!(nak(&r), Some(NakReason::NotConnected));
+    assert!(!rig.core.is_armed());
+    rig.advance(1);
+    // At most one watchdog window of the old command was integrated.
+    let after = rig.core.closure_permille();
+    let window =
+        u64::from(cfg.heartbeat_timeout_ms) * 50 / 90 * 1000 / u64::from(cfg.full_travel_ms);
+    assert!(
+        u64::from(after - before) <= window + 2,
+        "{before} → {after}"
+    );
+    rig.advance(20);
+    assert!(rig.output < SERVO_STOP, "releasing");
+    rig.send(HostMessage::Hello {
+        protocol_version: PROTOCOL_VERSION,
+    });
+    assert!(rig.status().has_fault(faults::HEARTBEAT_LOST));
 }

@@ -3,7 +3,11 @@
 //!
 //! The board runs on its own thread at a 1 ms tick, with a simulated glove: the FSR reading rises
 //! once the closure estimate passes the object's contact point, and the buttons can be pressed
-//! from the host process ([`VirtualBoard::set_release_button`]).
+//! from the host process ([`VirtualBoard::set_release_button`]). The firmware's own rules apply
+//! as on a board: the force limit on the FSR reading (`FirmwareConfig::fsr_limit_adc`), FSR
+//! faults (a forced rail reading, [`VirtualBoard::set_fsr_override`], disarms on a short), and a
+//! board thread that was frozen (e.g. `SIGSTOP`) ends its session when it resumes instead of
+//! executing the commands queued meanwhile.
 
 use std::io::{ErrorKind, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -56,6 +60,7 @@ struct Controls {
     grasp: bool,
     release: bool,
     fsr_override: Option<u16>,
+    frozen_until: Option<Instant>,
 }
 
 struct Shared {
@@ -150,6 +155,12 @@ impl VirtualBoard {
         self.controls().fsr_override = adc;
     }
 
+    /// Fault injection: the board neither reads nor steps for `d` (a hung microcontroller);
+    /// the host's bytes queue up in the pseudo-terminal meanwhile.
+    pub fn freeze_for(&self, d: Duration) {
+        self.controls().frozen_until = Some(Instant::now() + d);
+    }
+
     fn controls(&self) -> std::sync::MutexGuard<'_, Controls> {
         self.shared
             .controls
@@ -198,6 +209,21 @@ fn run(
     let mut last_event: Option<(u16, u16)> = None;
     let full_scale = config.firmware.adc_full_scale();
     while !shared.stop.load(Ordering::SeqCst) {
+        let frozen = {
+            let mut c = shared.controls.lock().unwrap_or_else(|e| e.into_inner());
+            match c.frozen_until {
+                Some(t) if Instant::now() < t => true,
+                Some(_) => {
+                    c.frozen_until = None;
+                    false
+                }
+                None => false,
+            }
+        };
+        if frozen {
+            std::thread::sleep(Duration::from_millis(1));
+            continue;
+        }
         let now_ms = start.elapsed().as_millis() as u64;
         match master.read(&mut buf) {
             Ok(n) => core.receive(&buf[..n], now_ms, &mut PortSink(&mut master)),
@@ -212,7 +238,12 @@ fn run(
             let simulated = match config.contact_permille {
                 Some(contact) if closure > contact => {
                     let press = f32::from(closure - contact) * config.fsr_gain_adc_per_permille;
-                    (f32::from(config.fsr_rest_adc) + press).min(f32::from(full_scale - 1)) as u16
+                    // A loaded FSR's resistance never reaches 0: the reading stays below the
+                    // rail band the firmware takes for a short.
+                    let top = full_scale
+                        .saturating_sub(config.firmware.fsr_high_rail_margin_adc)
+                        .saturating_sub(1);
+                    (f32::from(config.fsr_rest_adc) + press).min(f32::from(top)) as u16
                 }
                 _ => config.fsr_rest_adc,
             };

@@ -21,6 +21,88 @@ fn link_against_virtual_board() {
     heartbeat_loss_releases_within_the_timeout();
     release_button_refuses_arming();
     reconnects_after_the_port_comes_back();
+    force_limit_holds_against_full_closing_commands();
+    fsr_short_disarms_the_board();
+    a_frozen_board_drops_the_queued_commands();
+}
+
+fn force_limit_holds_against_full_closing_commands() {
+    let board = VirtualBoard::spawn(VirtualBoardConfig::default()).unwrap();
+    let link = GloveLink::open(board.path(), LinkConfig::default()).unwrap();
+    link.arm().unwrap();
+    let t0 = Instant::now();
+    let mut max_adc = 0;
+    while t0.elapsed() < Duration::from_millis(2500) {
+        let _ = link.send_servo(180);
+        max_adc = max_adc.max(board.snapshot().fsr_adc);
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let s = board.snapshot();
+    // 934 counts = 10 N, 940 = 11 N with the paper's divider and the FSR 402 model.
+    assert!(max_adc <= 939, "overshoot: {max_adc} counts");
+    assert!(max_adc >= 900, "reaches the limit: {max_adc}");
+    assert!(
+        s.has_flag(flags::AT_FORCE_LIMIT) && s.servo_command == 90,
+        "{s:?}"
+    );
+    eprintln!("virtual board, 10 N limit at 934 counts: peak {max_adc} counts");
+    link.close();
+}
+
+fn fsr_short_disarms_the_board() {
+    let board = VirtualBoard::spawn(VirtualBoardConfig::default()).unwrap();
+    let link = GloveLink::open(board.path(), LinkConfig::default()).unwrap();
+    link.arm().unwrap();
+    link.send_servo(150).unwrap();
+    wait_for("the close", Duration::from_secs(2), || {
+        board.snapshot().closure_permille > 50
+    });
+    board.set_fsr_override(Some(1023));
+    wait_for("the disarm", Duration::from_secs(1), || {
+        !board.snapshot().has_flag(flags::ARMED)
+    });
+    let s = board.snapshot();
+    assert!(
+        s.has_fault(faults::FSR_SHORT) && s.has_flag(flags::RELEASING),
+        "{s:?}"
+    );
+    board.set_fsr_override(None);
+    link.close();
+}
+
+fn a_frozen_board_drops_the_queued_commands() {
+    let board = VirtualBoard::spawn(VirtualBoardConfig::default()).unwrap();
+    let link = GloveLink::open(
+        board.path(),
+        LinkConfig {
+            reconnect: false,
+            ..LinkConfig::default()
+        },
+    )
+    .unwrap();
+    link.arm().unwrap();
+    link.send_servo(120).unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let before = board.snapshot().closure_permille;
+    board.freeze_for(Duration::from_millis(2000));
+    // Commands sent while the board hangs are queued; they time out on the host side.
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(1500) {
+        let _ = link.send_servo(180);
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    wait_for("the board to resume", Duration::from_secs(3), || {
+        board.snapshot().has_flag(flags::RELEASING) || board.snapshot().has_flag(flags::OPEN)
+    });
+    let s = board.snapshot();
+    assert!(!s.has_flag(flags::ARMED), "{s:?}");
+    assert!(s.has_fault(faults::HEARTBEAT_LOST), "{s:?}");
+    // No queued close was executed: at most one watchdog window of the old 120 command.
+    std::thread::sleep(Duration::from_millis(50));
+    let after = board.snapshot().closure_permille;
+    assert!(after <= before + 100, "{before} → {after}");
+    eprintln!("frozen board: closure {before} ‰ before, {after} ‰ after resuming");
+    drop(link);
 }
 
 fn commands_reach_the_board_and_status_comes_back() {

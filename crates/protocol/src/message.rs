@@ -320,6 +320,8 @@ pub mod flags {
     pub const FSR_CONTACT: u16 = 1 << 6;
     /// Closing is stopped at the travel limit.
     pub const AT_CLOSE_LIMIT: u16 = 1 << 7;
+    /// Closing is stopped at the board's force limit (its FSR reading).
+    pub const AT_FORCE_LIMIT: u16 = 1 << 8;
 }
 
 /// Fault bits of [`Status::faults`].
@@ -332,6 +334,10 @@ pub mod faults {
     pub const FSR_SHORT: u16 = 1 << 2;
     /// The release / e-stop button was pressed; latched until the next successful arm.
     pub const ESTOP: u16 = 1 << 3;
+    /// FSR reading unchanged while the closure estimate moved (sensor stuck); closing refused.
+    pub const FSR_STUCK: u16 = 1 << 4;
+    /// FSR reading jumped impossibly between two samples; latched until the next successful arm.
+    pub const FSR_IMPLAUSIBLE: u16 = 1 << 5;
 }
 
 /// The board's counters of bad and refused host frames (saturating).

@@ -95,9 +95,11 @@ impl ControllerConfig {
         Ok(cfg)
     }
 
-    /// Checks every parameter; the error names the field and the accepted range.
+    /// Checks every parameter against its safe range; the error names the field and the range,
+    /// e.g. `supervisor.stale_depth_timeout_s: expected 0.05..=2 s, got 1e9`.
     pub fn validate(&self) -> Result<(), ControlError> {
         self.vision.validate("vision")?;
+        crate::bounds::vision(&self.vision, "vision")?;
         self.force.validate("force")?;
         self.fsr.validate("fsr")?;
         self.buttons.validate("buttons")?;

@@ -29,6 +29,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod bounds;
 pub mod button;
 pub mod controller;
 pub mod cycle;

@@ -934,3 +934,47 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn config_outside_the_safe_ranges_is_refused_naming_the_key() {
+    for (toml, want) in [
+        (
+            "[supervisor]\nstale_depth_timeout_s = 1e9\n",
+            "supervisor.stale_depth_timeout_s: expected 0.05..=2 s, got 1e9",
+        ),
+        (
+            "[supervisor]\nheartbeat_timeout_s = 1e5\n",
+            "supervisor.heartbeat_timeout_s: expected 0.1..=2 s, got 1e5",
+        ),
+        (
+            "[supervisor]\ninvalid_frames_to_fault = 1000000\n",
+            "supervisor.invalid_frames_to_fault: expected an integer in 1..=30, got 1000000",
+        ),
+        (
+            "[cycle]\nclose_timeout_s = 600.0\n",
+            "cycle.close_timeout_s: expected 0.5..=10 s",
+        ),
+        (
+            "[servo]\nforce_limit_n = 100.0\n",
+            "servo.force_limit_n: expected 0.5..=30 N",
+        ),
+        (
+            "[vision]\ndelay_s = 60.0\n",
+            "vision.delay_s: expected 0..=10 s",
+        ),
+        (
+            "[buttons]\ndebounce_ms = 5000.0\n",
+            "buttons.debounce_ms: expected 0..=200 ms",
+        ),
+        (
+            "[force]\ntrigger_samples = 1000\n",
+            "force.trigger_samples: expected an integer in 1..=20",
+        ),
+    ] {
+        let e = ControllerConfig::from_toml_str(toml)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{toml}: {e}");
+    }
+    assert!(!ControllerConfig::default().start_armed);
+}

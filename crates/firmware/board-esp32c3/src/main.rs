@@ -90,6 +90,12 @@ fn main() -> ! {
     let core = GloveCore::new(FirmwareConfig {
         adc_bits: 12,
         board_id: board_id::ESP32C3,
+        // The default force limit is in 10-bit counts. With the paper's force-sensing circuit
+        // (3 kΩ, 5 V, 12-bit ADC at 3.3 V full scale) and the FSR 402 model the ADC saturates
+        // near 5.5 N: limit at 5 N = 3935 counts, slowed from 2.5 N = 3162 counts. Measure and
+        // set these for the sensor actually fitted.
+        fsr_limit_adc: 3935,
+        fsr_slow_band_adc: 773,
         ..FirmwareConfig::default()
     });
     let servo = ServoPwm::new(servo_channel, ServoTiming::default());

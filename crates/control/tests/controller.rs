@@ -978,3 +978,136 @@ fn config_outside_the_safe_ranges_is_refused_naming_the_key() {
     }
     assert!(!ControllerConfig::default().start_armed);
 }
+
+/// Brings a vision rig into `phase` (object in front, approach, close, hold, release).
+fn rig_in_phase(phase: Phase) -> Rig {
+    let mut r = Rig::vision();
+    r.z_mm = Some(700.0);
+    r.arm();
+    match phase {
+        Phase::Idle => r.run(0.3).state.mode.phase,
+        Phase::Armed => {
+            while r.phase() != Phase::Armed {
+                r.z_mm = Some(300.0);
+                r.step();
+            }
+            r.run(0.2).state.mode.phase
+        }
+        Phase::Closing => {
+            r.approach_until_closing();
+            r.run(0.3).state.mode.phase
+        }
+        Phase::Holding => {
+            r.approach_until_closing();
+            r.run(4.0).state.mode.phase
+        }
+        Phase::Releasing => {
+            r.approach_until_closing();
+            r.run(4.0);
+            r.step_with(UserCommands {
+                release: true,
+                ..Default::default()
+            })
+            .state
+            .mode
+            .phase
+        }
+    };
+    assert_eq!(r.phase(), phase);
+    r
+}
+
+/// The fault-injection matrix: every injectable fault in every phase gets the reaction of
+/// `reaction(fault, phase)` within 100 ms of its detection. Prints injection → detection
+/// times (run with `--nocapture`).
+#[test]
+fn fault_injection_matrix_every_fault_in_every_phase() {
+    type Inject = fn(&mut Rig);
+    let faults: [(Fault, Inject); 14] = [
+        (Fault::StaleDepth, |r| r.frames_on = false),
+        (Fault::FrameFrozen, |r| r.content_override = Some(42)),
+        (Fault::FrameRepeated, |r| r.frame_override = Some(r.frame)),
+        (Fault::FrameOutOfOrder, |r| r.frame_override = Some(1)),
+        (Fault::InvalidFrame, |r| r.valid_fraction = 0.05),
+        (Fault::DepthImplausible, |r| r.constant_depth = true),
+        (Fault::FsrAtRail, |r| r.fsr_override = Some(1022)),
+        (Fault::FsrJump, |r| r.fsr_override = Some(1000)),
+        (Fault::FsrOutOfRange, |r| r.fsr_override = Some(2000)),
+        (Fault::ActuatorHeartbeatLost, |r| {
+            r.glove.set_heartbeat_running(false)
+        }),
+        (Fault::BoardFault, |r| r.safety.board_faults = 0x4),
+        (Fault::EStop, |r| r.estop = true),
+        (Fault::Signal, |r| r.safety.signal = true),
+        (Fault::ReleaseNotConfirmed, |r| r.glove.set_enabled(false)),
+    ];
+    let mut report = String::from("fault, phase, reaction, injection→detection ms\n");
+    for (fault, inject) in faults {
+        for phase in exograsp_control::supervisor::PHASES {
+            if fault == Fault::ReleaseNotConfirmed && phase != Phase::Releasing {
+                continue; // only a release can be unconfirmed
+            }
+            let want = reaction(fault, phase);
+            let mut r = rig_in_phase(phase);
+            let sup_before = r.ctrl.state().supervisor;
+            let t_inject = r.t;
+            let n0 = r.events.len();
+            inject(&mut r);
+            let mut detected = None;
+            for _ in 0..300 {
+                r.step();
+                if let Some(e) = r.events[n0..]
+                    .iter()
+                    .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+                {
+                    detected = Some(e.time_s);
+                    break;
+                }
+            }
+            let t_det = detected.unwrap_or_else(|| panic!("{fault:?} in {phase:?}: not detected"));
+            // 100 ms after the detection.
+            let n_cmd = r.commands.len() - 1;
+            r.run(0.1);
+            let st = r.ctrl.state();
+            let cmds = &r.commands[n_cmd..];
+            let ctx = format!("{fault:?} in {phase:?} ({want:?}): {st:?}");
+            match want {
+                Reaction::AlertOnly => {
+                    assert_eq!(st.supervisor, sup_before, "{ctx}");
+                    assert!(!st.latched_faults.contains(fault), "{ctx}");
+                }
+                Reaction::Stop | Reaction::KeepHoldingAndAlert => {
+                    assert_eq!(st.supervisor, SupervisorState::Faulted, "{ctx}");
+                    assert!(cmds.iter().all(|c| c.1 == 90), "{ctx}: {cmds:?}");
+                    let to = match phase {
+                        Phase::Closing | Phase::Holding => Phase::Holding,
+                        other => {
+                            if other == Phase::Armed {
+                                Phase::Idle
+                            } else {
+                                other
+                            }
+                        }
+                    };
+                    assert_eq!(st.mode.phase, to, "{ctx}");
+                }
+                Reaction::Open => {
+                    assert_eq!(st.supervisor, SupervisorState::Faulted, "{ctx}");
+                    assert!(cmds.iter().all(|c| c.1 <= 90), "{ctx}");
+                    let to: &[Phase] = match phase {
+                        Phase::Idle | Phase::Armed => &[Phase::Idle],
+                        _ => &[Phase::Releasing, Phase::Idle],
+                    };
+                    assert!(to.contains(&st.mode.phase), "{ctx}");
+                }
+            }
+            report.push_str(&format!(
+                "{}, {phase:?}, {}, {:.0}\n",
+                fault.name(),
+                want.name(),
+                (t_det - t_inject) * 1000.0
+            ));
+        }
+    }
+    eprintln!("{report}");
+}

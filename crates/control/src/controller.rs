@@ -50,8 +50,9 @@ pub enum ModeKind {
 pub struct ControllerConfig {
     /// Control mode. Default vision.
     pub mode: ModeKind,
-    /// Arm at the first step without a user action (for demos and scripted runs). Default false:
-    /// the controller starts disarmed.
+    /// Arm without a user action as soon as the system is healthy (a valid frame in the vision
+    /// mode, a live heartbeat, the FSR in range), once, for unattended runs such as `demo`;
+    /// never after a fault. Default false: the controller starts disarmed.
     pub start_armed: bool,
     /// Vision mode.
     pub vision: VisionConfig,
@@ -225,6 +226,7 @@ pub struct Controller {
     force_n: Option<f64>,
     target_distance_mm: Option<f64>,
     last_command: u8,
+    start_arm_pending: bool,
 }
 
 impl Controller {
@@ -249,6 +251,7 @@ impl Controller {
             force_n: None,
             target_distance_mm: None,
             last_command: SERVO_STOP,
+            start_arm_pending: cfg.start_armed,
             cfg,
         })
     }
@@ -349,10 +352,14 @@ impl Controller {
             safety: *safety,
             estop: inputs.estop,
             clock_invalid,
-            arm: inputs.commands.arm || (first && self.cfg.start_armed),
+            arm: inputs.commands.arm,
+            arm_when_ready: self.start_arm_pending,
             disarm: inputs.commands.disarm,
         };
         self.supervisor.step(&sup_in, &mut ctx);
+        if self.supervisor.state() != SupervisorState::Disarmed || inputs.commands.disarm {
+            self.start_arm_pending = false;
+        }
         let armed = self.supervisor.is_armed();
         let motor_state = armed && self.enabled && !self.supervisor.fsr_suspect();
 

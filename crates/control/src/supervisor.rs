@@ -711,6 +711,9 @@ pub struct SupervisorInputs<'a> {
     pub clock_invalid: bool,
     /// User action: arm / re-arm.
     pub arm: bool,
+    /// Start-up arm for unattended runs (`start_armed`): arm as soon as the system is healthy,
+    /// silently until then; never after a fault.
+    pub arm_when_ready: bool,
     /// User action: disarm.
     pub disarm: bool,
 }
@@ -735,6 +738,7 @@ impl Default for SupervisorInputs<'_> {
             estop: false,
             clock_invalid: false,
             arm: false,
+            arm_when_ready: false,
             disarm: false,
         }
     }
@@ -1313,7 +1317,9 @@ impl Supervisor {
             if self.state == SupervisorState::Armed {
                 self.set_state(SupervisorState::Disarmed, Reason::UserDisarm, ctx);
             }
-        } else if inp.arm && self.state != SupervisorState::Armed {
+        } else if (inp.arm && self.state != SupervisorState::Armed)
+            || (inp.arm_when_ready && self.state == SupervisorState::Disarmed)
+        {
             // Conditions that only alert in this phase still block arming.
             let blocking =
                 self.active
@@ -1321,7 +1327,7 @@ impl Supervisor {
             if blocking.is_empty() {
                 self.latched = FaultSet::EMPTY;
                 self.set_state(SupervisorState::Armed, Reason::UserArm, ctx);
-            } else {
+            } else if inp.arm {
                 ctx.push(EventKind::RearmRefused {
                     active: blocking.iter().collect(),
                 });

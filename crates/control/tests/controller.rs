@@ -1111,3 +1111,28 @@ fn fault_injection_matrix_every_fault_in_every_phase() {
     }
     eprintln!("{report}");
 }
+
+/// `start_armed` (unattended runs) arms once the first valid frame is there, silently before;
+/// never after a fault.
+#[test]
+fn start_armed_waits_for_a_healthy_system_and_never_rearms() {
+    let mut cfg = ControllerConfig::default();
+    cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
+    cfg.start_armed = true;
+    let mut r = Rig::new(cfg);
+    r.frames_on = false;
+    r.run(0.2);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Disarmed);
+    assert!(r
+        .events
+        .iter()
+        .all(|e| !matches!(e.kind, EventKind::RearmRefused { .. })));
+    r.frames_on = true;
+    r.run(0.1);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+    r.estop = true;
+    r.step();
+    r.estop = false;
+    r.run(1.0);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+}

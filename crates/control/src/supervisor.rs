@@ -84,10 +84,12 @@ pub enum Fault {
     /// pixels all have one depth value (a constant image), or more than
     /// `max_out_of_range_fraction` of them outside the sensor's range.
     DepthImplausible,
-    /// FSR open: while closing, the motor's effort says the fingers push on something (measured
-    /// closure velocity below `loaded_velocity_fraction` of what the command gives unloaded, for
-    /// `fsr_plausibility_time_s`) but the FSR reads less than `fsr_open_force_n` (an open wire
-    /// reads 0). Active while that persists.
+    /// FSR open: while closing with a measured closure ([`SafetyInputs::closure_measured`]), the
+    /// motor's effort says the fingers push on something (measured closure velocity below
+    /// `loaded_velocity_fraction` of what the command gives unloaded, or below
+    /// `loaded_relative_fraction` of this close's free motion, for `fsr_plausibility_time_s`) but
+    /// the FSR reads less than `fsr_open_force_n` (an open wire reads 0). Active while that
+    /// persists.
     FsrOpen,
     /// FSR stuck: while closing, the reading (above the dead zone `fsr_stuck_min_adc`) has not
     /// changed by a single count while the closure moved by `fsr_stuck_closure_delta`. Active
@@ -758,6 +760,11 @@ pub struct SafetyInputs {
     /// A release request to the actuator failed in this step (e.g. the link refused or timed
     /// out): `release_not_confirmed` at once.
     pub release_failed: bool,
+    /// The actuator's closure is a measurement taken at every step (the simulated glove, a
+    /// glove with an encoder), not an estimate integrated from the commands (the board's dead
+    /// reckoning, updated every 50 ms): only then does the motor's effort tell a load, and the
+    /// effort-based `fsr_open` check apply.
+    pub closure_measured: bool,
 }
 
 /// The supervisor.
@@ -1107,6 +1114,7 @@ impl Supervisor {
         // Open: the motor is loaded but the FSR reads nothing (closing only).
         let mut loaded = false;
         if inp.phase == Phase::Closing
+            && inp.safety.closure_measured
             && now - inp.phase_since_s >= cfg.effort_settle_s
             && inp.closure.is_some()
             && inp.expected_velocity_per_s >= 0.1
@@ -1682,6 +1690,10 @@ mod tests {
                 closure: Some(0.5),
                 velocity_per_s: if t < 0.3 { 0.5 } else { 0.1 },
                 expected_velocity_per_s: 0.6,
+                safety: SafetyInputs {
+                    closure_measured: true,
+                    ..SafetyInputs::default()
+                },
                 ..inputs(Some(2 + k), 2 + k as u32)
             };
             if step(&mut s, i, t, &mut ev) == SupervisorState::Faulted && t_fault.is_none() {

@@ -102,7 +102,11 @@ impl Rig {
             estop: false,
             release_button: false,
             grasp_button: false,
-            safety: SafetyInputs::default(),
+            // The simulated glove's closure is measured at every step.
+            safety: SafetyInputs {
+                closure_measured: true,
+                ..SafetyInputs::default()
+            },
             events: Vec::new(),
             commands: Vec::new(),
         }

@@ -260,17 +260,14 @@ fn frame_stall_faults_stale_depth_and_releases() {
         fault_t > last_frame_t + 0.5 - 1e-9 && fault_t <= last_frame_t + 0.52,
         "fault at {fault_t} s, last frame at {last_frame_t} s"
     );
-    // The supervisor released the glove: releasing for the safe state, then open, all before
-    // the end of the stream; no closing command after the fault.
+    // A stale camera while closing stops the close where it is and keeps the hold (servo 90):
+    // a blind camera never drops the object (docs/safety.md); no closing command after the
+    // fault; the end of the run releases.
     let modes = mode_events(&log);
     assert!(
         modes
             .iter()
-            .any(|m| m.0 >= fault_t && m.1 == "releasing" && m.2 == "safe_state"),
-        "{modes:?}"
-    );
-    assert!(
-        modes.iter().any(|m| m.0 > fault_t && m.1 == "idle"),
+            .any(|m| m.0 >= fault_t && m.0 <= fault_t + 0.1 && m.1 == "holding" && m.2 == "fault"),
         "{modes:?}"
     );
     for e in of_type(&log, "event") {
@@ -335,7 +332,9 @@ fn force_mode_from_a_script() {
     let script = write(
         dir.path(),
         "force.csv",
-        "0.0,force_n,0.0\n0.5,force_n,0.5\n1.0,force_n,2.5\n3.0,release\n3.0,force_n,0\n",
+        // The fingertip presses harder as the glove closes: a reading that stays constant while
+        // the glove closes is a stuck FSR (a fault, docs/safety.md).
+        "0.0,force_n,0.0\n0.5,force_n,0.5\n1.0,force_n,2.5\n1.1,force_n,2.6\n1.2,force_n,2.7\n1.3,force_n,2.8\n1.4,force_n,2.9\n1.5,force_n,3.0\n1.6,force_n,3.1\n1.7,force_n,3.2\n1.8,force_n,3.3\n1.9,force_n,3.4\n2.0,force_n,3.5\n2.1,force_n,3.6\n2.2,force_n,3.7\n2.3,force_n,3.8\n2.4,force_n,3.9\n2.5,force_n,4.0\n2.6,force_n,4.1\n2.7,force_n,4.2\n2.8,force_n,4.3\n2.9,force_n,4.4\n3.0,release\n3.0,force_n,0\n",
     );
     let log = dir.path().join("f.jsonl");
     let out = run(&[

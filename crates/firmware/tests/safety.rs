@@ -642,3 +642,47 @@ fn a_board_resuming_from_a_freeze_drops_the_queued_commands() {
     });
     assert!(rig.status().has_fault(faults::HEARTBEAT_LOST));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(11),
+        ..ProptestConfig::default()
+    })]
+
+    /// Whatever the FSR reads and the host commands, the board never drives a close while the
+    /// reading is at or above its force limit or an FSR fault is active, and it is armed only
+    /// after an `Arm` the host sent.
+    #[test]
+    fn never_closes_at_the_limit_or_on_a_bad_fsr_and_never_arms_itself(
+        steps in proptest::collection::vec((0u16..1024, 0u8..=180, 0u8..6, 1u64..40), 1..60)
+    ) {
+        let fw = FirmwareConfig::default();
+        let mut rig = Rig::new(BoardConfig::default());
+        rig.arm();
+        for (adc, cmd, action, ms) in steps {
+            rig.inputs.fsr_adc = adc;
+            let armed_before = rig.core.is_armed();
+            let mut sent_arm = false;
+            match action {
+                0 => { rig.send(HostMessage::ServoCommand { command: cmd }); }
+                1 => { rig.send(HostMessage::Heartbeat); }
+                2 => { rig.send(HostMessage::Arm); sent_arm = true; }
+                _ => { rig.send(HostMessage::Heartbeat); rig.send(HostMessage::ServoCommand { command: cmd }); }
+            }
+            for _ in 0..ms {
+                let out = rig.advance(1);
+                let s = rig.core.status();
+                let bad_fsr = s.faults
+                    & (faults::FSR_OPEN | faults::FSR_SHORT | faults::FSR_STUCK | faults::FSR_IMPLAUSIBLE)
+                    != 0;
+                if adc >= fw.fsr_limit_adc || bad_fsr {
+                    prop_assert!(out <= SERVO_STOP, "adc {adc}, faults {:#x}, out {out}", s.faults);
+                }
+            }
+            if !armed_before && !sent_arm {
+                prop_assert!(!rig.core.is_armed());
+            }
+        }
+    }
+}

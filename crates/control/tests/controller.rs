@@ -1140,3 +1140,25 @@ fn start_armed_waits_for_a_healthy_system_and_never_rearms() {
     r.run(1.0);
     assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
 }
+
+/// A healthy grasp on the bare plant (no actuator backstop): the host's own slow-down and limit
+/// keep the peak force within +10 % of the 10 N limit.
+#[test]
+fn healthy_grasp_peaks_within_10_percent_of_the_limit_on_the_bare_plant() {
+    let mut r = button_rig();
+    bare_glove(&mut r);
+    r.arm();
+    press_grasp(&mut r);
+    let mut f_max: f64 = 0.0;
+    for _ in 0..400 {
+        r.step();
+        f_max = f_max.max(r.glove.status().contact_force_n);
+    }
+    assert_eq!(r.phase(), Phase::Holding);
+    assert!(matches!(
+        r.mode_transitions().last().unwrap().3,
+        Reason::ForceLimit { .. }
+    ));
+    assert!((10.0..=11.0).contains(&f_max), "{f_max}");
+    eprintln!("healthy grasp, bare plant: peak {f_max:.2} N");
+}

@@ -1,11 +1,13 @@
 //! End-to-end tests of `Controller` with the simulated glove and a fake clock (plain f64 s).
 
+use exograsp_control::fsr::FsrConfig;
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig, SimObject};
 use exograsp_control::script::{Script, ScriptPlayer};
 use exograsp_control::tau::TauModel;
+use exograsp_control::{reaction, RunOutcome, SafetyInputs};
 use exograsp_control::{
     ActuatorStatus, Buttons, Controller, ControllerConfig, DepthInput, Event, EventKind, Fault,
-    FrameInfo, Inputs, ModeKind, Phase, Reason, SupervisorState, UserCommands,
+    FrameInfo, Inputs, ModeKind, Phase, Reaction, Reason, SupervisorState, UserCommands,
 };
 use exograsp_core::{Cluster, Detection, StageTimes, Status, Target};
 use proptest::prelude::*;
@@ -66,11 +68,16 @@ struct Rig {
     z_mm: Option<f64>,
     frames_on: bool,
     frame_override: Option<u64>,
+    /// Content fingerprint of the next frames (None = every frame differs, a live camera).
+    content_override: Option<u64>,
+    /// Every valid pixel of the next frames at one depth.
+    constant_depth: bool,
     valid_fraction: f64,
     fsr_override: Option<u16>,
     estop: bool,
     release_button: bool,
     grasp_button: bool,
+    safety: SafetyInputs,
     events: Vec<Event>,
     commands: Vec<(f64, u8, SupervisorState)>,
 }
@@ -88,11 +95,18 @@ impl Rig {
             z_mm: Some(700.0),
             frames_on: true,
             frame_override: None,
+            content_override: None,
+            constant_depth: false,
             valid_fraction: 0.9,
             fsr_override: None,
             estop: false,
             release_button: false,
             grasp_button: false,
+            // The simulated glove's closure is measured at every step.
+            safety: SafetyInputs {
+                closure_measured: true,
+                ..SafetyInputs::default()
+            },
             events: Vec::new(),
             commands: Vec::new(),
         }
@@ -114,9 +128,17 @@ impl Rig {
         let total = 640 * 480;
         let depth = new_frame.then(|| DepthInput {
             info: FrameInfo {
-                frame: self.frame_override.unwrap_or(self.frame),
-                valid_pixels: (self.valid_fraction * total as f64) as usize,
-                total_pixels: total,
+                fingerprint: Some(self.content_override.unwrap_or(0x5eed_0000 + self.frame)),
+                depth_range_mm: Some(if self.constant_depth {
+                    (1000.0, 1000.0)
+                } else {
+                    (300.0, 1500.0)
+                }),
+                ..FrameInfo::from_counts(
+                    self.frame_override.unwrap_or(self.frame),
+                    (self.valid_fraction * total as f64) as usize,
+                    total,
+                )
             },
             detection: &det,
         });
@@ -132,7 +154,7 @@ impl Rig {
             estop: self.estop,
             commands,
         };
-        let out = self.ctrl.step(&inputs, self.t);
+        let out = self.ctrl.step_with(&inputs, &self.safety, self.t);
         self.glove.step(DT, out.servo_command);
         self.events.extend(out.events.iter().cloned());
         self.commands
@@ -249,7 +271,10 @@ fn closed_loop_one_close_after_the_delay_contact_hold_release() {
     );
     let reasons: Vec<_> = r.mode_transitions().into_iter().map(|m| m.3).collect();
     assert_eq!(reasons[1], Reason::DelayElapsed { delay_s: 3.0 });
-    assert!(matches!(reasons[2], Reason::ForceLimit { force_n } if force_n >= 10.0));
+    assert!(
+        matches!(reasons[2], Reason::ForceLimit { force_n } if force_n >= 10.0),
+        "{reasons:?}"
+    );
     assert_eq!(reasons[3], Reason::ReleaseButton);
     assert_eq!(reasons[4], Reason::Opened);
     // Servo commands within 0..=180 and the glove within the travel limits throughout.
@@ -289,12 +314,14 @@ fn release_command_releases() {
     );
 }
 
-/// Every fault while holding → released and disarmed, latched, no automatic re-arm; re-arm is
-/// refused while the condition persists and accepted once it is gone.
+/// Every fault while holding gets the reaction of the table: camera and FSR faults keep the
+/// hold (servo 90) and alert, invalid frames (expected at close range) only alert, actuator
+/// faults and the e-stop open. Latched, no automatic re-arm; the wearer's release always works;
+/// re-arm is refused while the condition persists and accepted once it is gone.
 #[test]
-fn every_fault_enters_the_safe_state_without_auto_rearm() {
+fn every_fault_while_holding_gets_its_documented_reaction() {
     type Inject = fn(&mut Rig, bool);
-    let cases: [(Fault, Inject); 8] = [
+    let cases: [(Fault, Inject); 10] = [
         (Fault::StaleDepth, |r, on| r.frames_on = !on),
         (Fault::FrameRepeated, |r, on| {
             r.frame_override = on.then_some(r.frame)
@@ -302,6 +329,10 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         (Fault::FrameOutOfOrder, |r, on| {
             r.frame_override = on.then_some(1)
         }),
+        (Fault::FrameFrozen, |r, on| {
+            r.content_override = on.then_some(42)
+        }),
+        (Fault::DepthImplausible, |r, on| r.constant_depth = on),
         (Fault::InvalidFrame, |r, on| {
             r.valid_fraction = if on { 0.05 } else { 0.9 }
         }),
@@ -317,6 +348,7 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         (Fault::EStop, |r, on| r.estop = on),
     ];
     for (fault, inject) in cases {
+        let expected = reaction(fault, Phase::Holding);
         let mut r = Rig::vision();
         r.arm();
         r.approach_until_closing();
@@ -325,35 +357,77 @@ fn every_fault_enters_the_safe_state_without_auto_rearm() {
         let closed = r.glove.status().closure;
         assert!(closed > 0.7);
         let n_before = r.commands.len();
+        let t_inject = r.t;
         inject(&mut r, true);
         r.run(4.0);
-        // Safe state: faulted (disarmed), released, glove open, never a closing command.
         let st = r.ctrl.state();
-        assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+        assert!(
+            r.commands[n_before..].iter().all(|c| c.1 <= 90),
+            "{fault:?}: closing command after the fault"
+        );
+        let fault_event = r
+            .events
+            .iter()
+            .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+            .unwrap_or_else(|| panic!("{fault:?}: no fault event: {:#?}", r.events));
+        // Detection → reaction within 100 ms: the state change is logged in the same step.
+        assert!(fault_event.time_s - t_inject < 1.0, "{fault:?}");
+        match expected {
+            Reaction::AlertOnly => {
+                assert_eq!(st.supervisor, SupervisorState::Armed, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Holding, "{fault:?}");
+                assert!((r.glove.status().closure - closed).abs() < 0.01);
+                continue;
+            }
+            Reaction::KeepHoldingAndAlert => {
+                assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Holding, "{fault:?}: the hold is kept");
+                assert!(
+                    (r.glove.status().closure - closed).abs() < 0.01,
+                    "{fault:?}: {:?}",
+                    r.glove.status()
+                );
+                assert!(
+                    r.commands[n_before..].iter().all(|c| c.1 == 90),
+                    "{fault:?}"
+                );
+                // The wearer's release always works.
+                r.release_button = true;
+                r.run(0.1);
+                r.release_button = false;
+                r.run(4.0);
+                assert_eq!(r.phase(), Phase::Idle, "{fault:?}");
+                assert!(r.glove.status().closure < 0.1, "{fault:?}");
+            }
+            Reaction::Open | Reaction::Stop => {
+                assert_eq!(st.supervisor, SupervisorState::Faulted, "{fault:?}");
+                assert_eq!(st.mode.phase, Phase::Idle, "{fault:?}");
+                assert!(r.glove.status().closure < 0.1, "{fault:?}");
+                let released = r.mode_transitions().iter().any(|m| {
+                    m.1 == Phase::Holding
+                        && m.2 == Phase::Releasing
+                        && matches!(&m.3, Reason::Fault { fault: f, .. } if *f == fault)
+                });
+                assert!(released, "{fault:?}");
+            }
+        }
+        let st = r.ctrl.state();
         assert!(
             st.latched_faults.contains(fault),
             "{fault:?}: {:?}",
             st.latched_faults
         );
-        assert_eq!(st.mode.phase, Phase::Idle, "{fault:?}");
-        assert!(
-            r.glove.status().closure < 0.1 || fault == Fault::ActuatorHeartbeatLost,
-            "{fault:?}: {:?}",
-            r.glove.status()
-        );
-        assert!(
-            r.commands[n_before..].iter().all(|c| c.1 <= 90),
-            "{fault:?}: closing command while faulted"
-        );
-        let released = r
-            .mode_transitions()
-            .iter()
-            .any(|m| m.1 == Phase::Holding && m.2 == Phase::Releasing && m.3 == Reason::SafeState);
-        assert!(released, "{fault:?}");
-        let fault_event = r.events.iter().find(|e| {
-            matches!(&e.kind, EventKind::Supervisor { from: SupervisorState::Armed, to: SupervisorState::Faulted, reason: Reason::Fault { fault: f, .. } } if *f == fault)
+        let to_faulted = r.events.iter().find(|e| {
+            matches!(
+                &e.kind,
+                EventKind::Supervisor {
+                    from: SupervisorState::Armed,
+                    to: SupervisorState::Faulted,
+                    ..
+                }
+            )
         });
-        assert!(fault_event.is_some(), "{fault:?}: {:#?}", r.events);
+        assert!(to_faulted.is_some(), "{fault:?}: {:#?}", r.events);
         // Re-arm refused while the condition is active.
         let out = r.arm();
         assert_eq!(out.state.supervisor, SupervisorState::Faulted, "{fault:?}");
@@ -595,7 +669,7 @@ proptest! {
             let fsr = [adc.max(s.fsr_adc)];
             let inputs = Inputs {
                 depth: new_frame.then_some(DepthInput {
-                    info: FrameInfo { frame, valid_pixels: if cmd == 1 { 0 } else { 100 }, total_pixels: 100 },
+                    info: FrameInfo::from_counts(frame, if cmd == 1 { 0 } else { 100 }, 100),
                     detection: &det,
                 }),
                 fsr_adc: &fsr,
@@ -614,4 +688,477 @@ proptest! {
             prop_assert!(g.closure <= 0.98 + 0.02, "{g:?}");
         }
     }
+}
+
+/// The first event of `fault` and the first servo command ≤ 90 / phase change after it.
+fn fault_time(r: &Rig, fault: Fault) -> Option<f64> {
+    r.events
+        .iter()
+        .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+        .map(|e| e.time_s)
+}
+
+/// The bare plant (no actuator force limit), so only the host's detection protects.
+fn bare_glove(r: &mut Rig) {
+    r.glove = GloveSim::new(GloveSimConfig {
+        force_limit_n: None,
+        ..GloveSimConfig::default()
+    });
+    r.glove
+        .set_object(Some(SimObject::from_extent_mm([190.0, 60.0, 36.0], 120.0)));
+}
+
+fn button_rig() -> Rig {
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Button,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r
+}
+
+fn press_grasp(r: &mut Rig) {
+    r.grasp_button = true;
+    r.run(0.05);
+    r.grasp_button = false;
+}
+
+/// An open FSR (reads 0) or one stuck at 3 N must not close the glove until it stalls: the
+/// host sees the motor's effort against the reading, stops (→ Holding) within 100 ms of the
+/// detection and the true force stays within +10 % of the limit.
+#[test]
+fn open_or_stuck_fsr_stops_the_close_before_the_force_limit() {
+    let cfg = FsrConfig::default();
+    for (fault, adc) in [
+        (Fault::FsrOpen, 0u16),
+        (Fault::FsrStuck, cfg.adc_from_force_n(3.0)),
+    ] {
+        let mut r = button_rig();
+        bare_glove(&mut r);
+        r.fsr_override = Some(adc);
+        r.arm();
+        assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+        press_grasp(&mut r);
+        assert_eq!(r.phase(), Phase::Closing, "{fault:?}");
+        let mut f_max: f64 = 0.0;
+        for _ in 0..400 {
+            r.step();
+            f_max = f_max.max(r.glove.status().contact_force_n);
+        }
+        let t = fault_time(&r, fault).unwrap_or_else(|| panic!("{fault:?}: {:#?}", r.events));
+        // Stop in the step of the detection: servo 90 from then on, phase Holding.
+        let after: Vec<_> = r.commands.iter().filter(|c| c.0 >= t).collect();
+        assert!(after.iter().all(|c| c.1 == 90), "{fault:?}");
+        assert!(r.mode_transitions().iter().any(|m| m.2 == Phase::Holding
+            && (m.0 - t).abs() < 0.1
+            && matches!(m.3, Reason::Fault { .. })));
+        assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+        assert!(f_max <= 11.0, "{fault:?}: true contact force {f_max} N");
+        eprintln!("{fault:?}: detected at {t:.2} s, peak true force {f_max:.1} N");
+    }
+}
+
+/// A reading at the rail at t = 0 prevents arming and closing; a 2-sample glitch is a fault.
+#[test]
+fn fsr_rail_at_start_and_two_sample_glitch() {
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Force,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r.fsr_override = Some(1022);
+    let out = r.arm();
+    assert_eq!(out.state.supervisor, SupervisorState::Disarmed);
+    assert!(out.events.iter().any(|e| matches!(&e.kind, EventKind::RearmRefused { active } if active.contains(&Fault::FsrAtRail))));
+    r.arm();
+    r.run(1.0);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+    assert!(r.commands.iter().all(|c| c.1 <= 90));
+
+    // Armed with a healthy FSR, then 2 samples at 1022: fault, never closing.
+    let mut r = Rig::new(ControllerConfig {
+        mode: ModeKind::Force,
+        ..Default::default()
+    });
+    r.frames_on = false;
+    r.fsr_override = Some(0);
+    assert_eq!(r.arm().state.supervisor, SupervisorState::Armed);
+    r.fsr_override = Some(1022);
+    r.step();
+    r.step();
+    r.fsr_override = Some(0);
+    r.run(1.0);
+    assert!(r.ctrl.state().latched_faults.contains(Fault::FsrAtRail));
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+}
+
+/// Camera faults by phase: a stale camera stops a close (→ Holding) in the step it is
+/// detected and cancels an armed countdown; invalid frames while closing only alert.
+#[test]
+fn camera_faults_by_phase() {
+    // Closing: stale → stop.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(0.2);
+    r.frames_on = false;
+    r.run(1.0);
+    let t = fault_time(&r, Fault::StaleDepth).unwrap();
+    let hold = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Holding)
+        .unwrap();
+    assert!(hold.0 - t < 0.1 && hold.0 >= t, "{hold:?} {t}");
+    assert!(r.commands.iter().filter(|c| c.0 >= t).all(|c| c.1 == 90));
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+    // Armed: stale → cancel.
+    let mut r = Rig::vision();
+    r.arm();
+    while r.phase() != Phase::Armed {
+        r.z_mm = Some(300.0);
+        r.step();
+    }
+    r.frames_on = false;
+    r.run(1.0);
+    let t = fault_time(&r, Fault::StaleDepth).unwrap();
+    let idle = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.1 == Phase::Armed && m.2 == Phase::Idle)
+        .unwrap();
+    assert!(idle.0 - t < 0.1 && idle.0 >= t);
+    assert!(r.mode_transitions().iter().all(|m| m.2 != Phase::Closing));
+    // Closing: the object fills the view (invalid frames) → keeps closing to the force limit.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.valid_fraction = 0.01;
+    r.run(4.0);
+    assert!(fault_time(&r, Fault::InvalidFrame).is_some());
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+    assert_eq!(r.phase(), Phase::Holding);
+    assert!(matches!(
+        r.mode_transitions().last().unwrap().3,
+        Reason::ForceLimit { .. }
+    ));
+    // Idle: invalid frames → stop (faulted: no grasp may start).
+    let mut r = Rig::vision();
+    r.arm();
+    r.valid_fraction = 0.01;
+    r.run(0.5);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+}
+
+/// Actuator faults open: heartbeat loss while closing; a release the glove does not perform
+/// escalates to `release_not_confirmed` (actuator failure, exit code 4); a signal releases
+/// (exit code 5).
+#[test]
+fn actuator_faults_and_signal_open_and_escalate() {
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(0.2);
+    r.glove.set_heartbeat_running(false);
+    r.run(1.0);
+    let t = fault_time(&r, Fault::ActuatorHeartbeatLost).unwrap();
+    let rel = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Releasing)
+        .unwrap();
+    assert!(rel.0 - t < 0.1 && rel.0 >= t);
+
+    // Holding, then the motor dies: the release command does not move the glove.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(4.0);
+    assert_eq!(r.phase(), Phase::Holding);
+    r.glove.set_enabled(false);
+    r.step_with(UserCommands {
+        release: true,
+        ..Default::default()
+    });
+    r.run(1.0);
+    let t = fault_time(&r, Fault::ReleaseNotConfirmed).expect("release_not_confirmed");
+    let t_rel = r
+        .mode_transitions()
+        .into_iter()
+        .find(|m| m.2 == Phase::Releasing)
+        .unwrap()
+        .0;
+    assert!((t - t_rel - 0.5).abs() < 0.02, "{t} {t_rel}");
+    let st = r.ctrl.state();
+    assert_eq!(st.supervisor, SupervisorState::Faulted);
+    assert_eq!(RunOutcome::from_run(st.latched_faults, 0).exit_code(), 4);
+
+    // A signal while holding: release.
+    let mut r = Rig::vision();
+    r.arm();
+    r.approach_until_closing();
+    r.run(4.0);
+    r.safety.signal = true;
+    r.run(3.0);
+    assert_eq!(r.phase(), Phase::Idle);
+    assert!(r.glove.status().closure < 0.1);
+    let st = r.ctrl.state();
+    assert_eq!(
+        RunOutcome::from_run(st.latched_faults, 0),
+        RunOutcome::Interrupted
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    /// Whatever the FSR reads (a scripted sequence overriding the glove's sensor) and whatever
+    /// the user does, the simulated glove's true force never exceeds 1.1 × the limit, and once
+    /// faulted nothing re-arms without an explicit arm.
+    #[test]
+    fn force_bounded_and_no_rearm_by_itself(
+        steps in proptest::collection::vec(
+            (prop_oneof![Just(None), (0u16..1100).prop_map(Some)], 0u8..30, 1usize..30),
+            1..60)
+    ) {
+        let mut r = button_rig();
+        for (fsr, cmd, n) in steps {
+            r.fsr_override = fsr;
+            for k in 0..n {
+                let before = r.ctrl.state().supervisor;
+                let arm = cmd == 1 && k == 0;
+                r.grasp_button = cmd == 2 || cmd == 3;
+                r.release_button = cmd == 4;
+                let out = r.step_with(UserCommands { arm, disarm: cmd == 5, release: cmd == 6 });
+                if before != SupervisorState::Armed && !arm {
+                    prop_assert_ne!(out.state.supervisor, SupervisorState::Armed);
+                }
+                prop_assert!(r.glove.status().contact_force_n <= 11.0, "{:?}", r.glove.status());
+            }
+        }
+    }
+}
+
+#[test]
+fn config_outside_the_safe_ranges_is_refused_naming_the_key() {
+    for (toml, want) in [
+        (
+            "[supervisor]\nstale_depth_timeout_s = 1e9\n",
+            "supervisor.stale_depth_timeout_s: expected 0.05..=2 s, got 1e9",
+        ),
+        (
+            "[supervisor]\nheartbeat_timeout_s = 1e5\n",
+            "supervisor.heartbeat_timeout_s: expected 0.1..=2 s, got 1e5",
+        ),
+        (
+            "[supervisor]\ninvalid_frames_to_fault = 1000000\n",
+            "supervisor.invalid_frames_to_fault: expected an integer in 1..=30, got 1000000",
+        ),
+        (
+            "[cycle]\nclose_timeout_s = 600.0\n",
+            "cycle.close_timeout_s: expected 0.5..=10 s",
+        ),
+        (
+            "[servo]\nforce_limit_n = 100.0\n",
+            "servo.force_limit_n: expected 0.5..=30 N",
+        ),
+        (
+            "[vision]\ndelay_s = 60.0\n",
+            "vision.delay_s: expected 0..=10 s",
+        ),
+        (
+            "[buttons]\ndebounce_ms = 5000.0\n",
+            "buttons.debounce_ms: expected 0..=200 ms",
+        ),
+        (
+            "[force]\ntrigger_samples = 1000\n",
+            "force.trigger_samples: expected an integer in 1..=20",
+        ),
+    ] {
+        let e = ControllerConfig::from_toml_str(toml)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{toml}: {e}");
+    }
+    assert!(!ControllerConfig::default().start_armed);
+}
+
+/// Brings a vision rig into `phase` (object in front, approach, close, hold, release).
+fn rig_in_phase(phase: Phase) -> Rig {
+    let mut r = Rig::vision();
+    r.z_mm = Some(700.0);
+    r.arm();
+    match phase {
+        Phase::Idle => r.run(0.3).state.mode.phase,
+        Phase::Armed => {
+            while r.phase() != Phase::Armed {
+                r.z_mm = Some(300.0);
+                r.step();
+            }
+            r.run(0.2).state.mode.phase
+        }
+        Phase::Closing => {
+            r.approach_until_closing();
+            r.run(0.3).state.mode.phase
+        }
+        Phase::Holding => {
+            r.approach_until_closing();
+            r.run(4.0).state.mode.phase
+        }
+        Phase::Releasing => {
+            r.approach_until_closing();
+            r.run(4.0);
+            r.step_with(UserCommands {
+                release: true,
+                ..Default::default()
+            })
+            .state
+            .mode
+            .phase
+        }
+    };
+    assert_eq!(r.phase(), phase);
+    r
+}
+
+/// The fault-injection matrix: every injectable fault in every phase gets the reaction of
+/// `reaction(fault, phase)` within 100 ms of its detection. Prints injection → detection
+/// times (run with `--nocapture`).
+#[test]
+fn fault_injection_matrix_every_fault_in_every_phase() {
+    type Inject = fn(&mut Rig);
+    let faults: [(Fault, Inject); 14] = [
+        (Fault::StaleDepth, |r| r.frames_on = false),
+        (Fault::FrameFrozen, |r| r.content_override = Some(42)),
+        (Fault::FrameRepeated, |r| r.frame_override = Some(r.frame)),
+        (Fault::FrameOutOfOrder, |r| r.frame_override = Some(1)),
+        (Fault::InvalidFrame, |r| r.valid_fraction = 0.05),
+        (Fault::DepthImplausible, |r| r.constant_depth = true),
+        (Fault::FsrAtRail, |r| r.fsr_override = Some(1022)),
+        (Fault::FsrJump, |r| r.fsr_override = Some(1000)),
+        (Fault::FsrOutOfRange, |r| r.fsr_override = Some(2000)),
+        (Fault::ActuatorHeartbeatLost, |r| {
+            r.glove.set_heartbeat_running(false)
+        }),
+        (Fault::BoardFault, |r| r.safety.board_faults = 0x4),
+        (Fault::EStop, |r| r.estop = true),
+        (Fault::Signal, |r| r.safety.signal = true),
+        (Fault::ReleaseNotConfirmed, |r| r.glove.set_enabled(false)),
+    ];
+    let mut report = String::from("fault, phase, reaction, injection→detection ms\n");
+    for (fault, inject) in faults {
+        for phase in exograsp_control::supervisor::PHASES {
+            if fault == Fault::ReleaseNotConfirmed && phase != Phase::Releasing {
+                continue; // only a release can be unconfirmed
+            }
+            let want = reaction(fault, phase);
+            let mut r = rig_in_phase(phase);
+            let sup_before = r.ctrl.state().supervisor;
+            let t_inject = r.t;
+            let n0 = r.events.len();
+            inject(&mut r);
+            let mut detected = None;
+            for _ in 0..300 {
+                r.step();
+                if let Some(e) = r.events[n0..]
+                    .iter()
+                    .find(|e| matches!(&e.kind, EventKind::Fault { fault: f, .. } if *f == fault))
+                {
+                    detected = Some(e.time_s);
+                    break;
+                }
+            }
+            let t_det = detected.unwrap_or_else(|| panic!("{fault:?} in {phase:?}: not detected"));
+            // 100 ms after the detection.
+            let n_cmd = r.commands.len() - 1;
+            r.run(0.1);
+            let st = r.ctrl.state();
+            let cmds = &r.commands[n_cmd..];
+            let ctx = format!("{fault:?} in {phase:?} ({want:?}): {st:?}");
+            match want {
+                Reaction::AlertOnly => {
+                    assert_eq!(st.supervisor, sup_before, "{ctx}");
+                    assert!(!st.latched_faults.contains(fault), "{ctx}");
+                }
+                Reaction::Stop | Reaction::KeepHoldingAndAlert => {
+                    assert_eq!(st.supervisor, SupervisorState::Faulted, "{ctx}");
+                    assert!(cmds.iter().all(|c| c.1 == 90), "{ctx}: {cmds:?}");
+                    let to = match phase {
+                        Phase::Closing | Phase::Holding => Phase::Holding,
+                        other => {
+                            if other == Phase::Armed {
+                                Phase::Idle
+                            } else {
+                                other
+                            }
+                        }
+                    };
+                    assert_eq!(st.mode.phase, to, "{ctx}");
+                }
+                Reaction::Open => {
+                    assert_eq!(st.supervisor, SupervisorState::Faulted, "{ctx}");
+                    assert!(cmds.iter().all(|c| c.1 <= 90), "{ctx}");
+                    let to: &[Phase] = match phase {
+                        Phase::Idle | Phase::Armed => &[Phase::Idle],
+                        _ => &[Phase::Releasing, Phase::Idle],
+                    };
+                    assert!(to.contains(&st.mode.phase), "{ctx}");
+                }
+            }
+            report.push_str(&format!(
+                "{}, {phase:?}, {}, {:.0}\n",
+                fault.name(),
+                want.name(),
+                (t_det - t_inject) * 1000.0
+            ));
+        }
+    }
+    eprintln!("{report}");
+}
+
+/// `start_armed` (unattended runs) arms once the first valid frame is there, silently before;
+/// never after a fault.
+#[test]
+fn start_armed_waits_for_a_healthy_system_and_never_rearms() {
+    let mut cfg = ControllerConfig::default();
+    cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
+    cfg.start_armed = true;
+    let mut r = Rig::new(cfg);
+    r.frames_on = false;
+    r.run(0.2);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Disarmed);
+    assert!(r
+        .events
+        .iter()
+        .all(|e| !matches!(e.kind, EventKind::RearmRefused { .. })));
+    r.frames_on = true;
+    r.run(0.1);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Armed);
+    r.estop = true;
+    r.step();
+    r.estop = false;
+    r.run(1.0);
+    assert_eq!(r.ctrl.state().supervisor, SupervisorState::Faulted);
+}
+
+/// A healthy grasp on the bare plant (no actuator backstop): the host's own slow-down and limit
+/// keep the peak force within +10 % of the 10 N limit.
+#[test]
+fn healthy_grasp_peaks_within_10_percent_of_the_limit_on_the_bare_plant() {
+    let mut r = button_rig();
+    bare_glove(&mut r);
+    r.arm();
+    press_grasp(&mut r);
+    let mut f_max: f64 = 0.0;
+    for _ in 0..400 {
+        r.step();
+        f_max = f_max.max(r.glove.status().contact_force_n);
+    }
+    assert_eq!(r.phase(), Phase::Holding);
+    assert!(matches!(
+        r.mode_transitions().last().unwrap().3,
+        Reason::ForceLimit { .. }
+    ));
+    assert!((10.0..=11.0).contains(&f_max), "{f_max}");
+    eprintln!("healthy grasp, bare plant: peak {f_max:.2} N");
 }

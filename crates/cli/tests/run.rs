@@ -498,9 +498,10 @@ fn stop_request_on_stdin_releases_and_flushes() {
 }
 
 /// SIGINT, SIGTERM and SIGHUP mid-grasp: the glove is released, the log gets its `shutdown`,
-/// `released` and `end` records, and the exit status says a signal ended the run (130).
+/// `released` and `end` records, the supervisor logs the `signal` fault, and the exit status
+/// says a signal ended the run (5).
 #[test]
-fn signals_release_flush_and_exit_130() {
+fn signals_release_flush_and_exit_5() {
     let dir = tempfile::tempdir().unwrap();
     let script = write(
         dir.path(),
@@ -533,12 +534,7 @@ fn signals_release_flush_and_exit_130() {
             .unwrap();
         assert!(kill.success());
         let out = child.wait_with_output().unwrap();
-        assert_eq!(
-            out.status.code(),
-            Some(130),
-            "SIG{signal}: {}",
-            stderr(&out)
-        );
+        assert_eq!(out.status.code(), Some(5), "SIG{signal}: {}", stderr(&out));
         assert!(
             stderr(&out).contains("stopped by a signal"),
             "{}",

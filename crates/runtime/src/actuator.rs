@@ -27,6 +27,15 @@ pub struct Reading {
     pub fsr_adc: Option<u16>,
     /// Contact force, N, if the actuator knows it (simulator).
     pub contact_force_n: Option<f64>,
+    /// The board's fault bits (`exograsp_protocol::faults`) from its last status (0: none, or
+    /// an actuator without them).
+    pub board_faults: u16,
+    /// The actuator's own report of a release: `Some(true)` releasing or open, `Some(false)`
+    /// holding / following commands, `None` unknown (the simulated glove).
+    pub release_confirmed: Option<bool>,
+    /// The closure is measured at every step (the simulated glove), not an estimate integrated
+    /// from the commands (the board's dead reckoning).
+    pub closure_measured: bool,
 }
 
 /// Result of the shutdown release.
@@ -122,6 +131,9 @@ impl SimActuator {
             status: Some(s.actuator()),
             fsr_adc: Some(s.fsr_adc),
             contact_force_n: Some(s.contact_force_n),
+            board_faults: 0,
+            release_confirmed: None,
+            closure_measured: true,
         }
     }
 }
@@ -237,11 +249,22 @@ impl Actuator for SerialActuator {
                 }),
                 fsr_adc: Some(s.fsr_adc),
                 contact_force_n: None,
+                board_faults: s.faults,
+                release_confirmed: Some(
+                    s.has_flag(flags::RELEASING)
+                        || s.has_flag(flags::OPEN)
+                        || s.servo_command < SERVO_STOP,
+                ),
+                // The board's closure is dead reckoning from its commands.
+                closure_measured: false,
             },
             None => Reading {
                 status: None,
                 fsr_adc: None,
                 contact_force_n: None,
+                board_faults: 0,
+                release_confirmed: None,
+                closure_measured: false,
             },
         })
     }

@@ -49,8 +49,8 @@ use std::time::{Duration, Instant};
 
 use exograsp_control::script::{Script, ScriptPlayer};
 use exograsp_control::{
-    Controller, ControllerConfig, DepthInput, EventKind, FrameInfo, Inputs, ModeKind, Output,
-    Phase, SupervisorState, UserCommands,
+    Controller, ControllerConfig, DepthInput, EventKind, FaultSet, FrameInfo, Inputs, ModeKind,
+    Output, Phase, RunOutcome, SafetyInputs, SupervisorState, UserCommands,
 };
 use exograsp_core::{Clock, DetectConfig, Detection, Detector};
 use serde_json::{json, Value};
@@ -208,48 +208,6 @@ pub struct Requests {
     pub signal: AtomicBool,
 }
 
-/// The exit status of a run, the same for every command that runs the loop (`run`, `demo`):
-///
-/// | code | meaning |
-/// |---|---|
-/// | 0 | the run ended normally (end of stream or script, `--duration-s`, `q` on stdin) |
-/// | 1 | the run ended normally but frames could not be read or processed (see the log) |
-/// | 2 | a usage or configuration error, or an error that ended the run (glove released first) |
-/// | 3 | the safety supervisor faulted during the run (its reaction was applied) |
-/// | 4 | the actuator failed: the release at the end was not confirmed (ALARM on stderr) |
-/// | 130 | stopped by a signal (SIGINT, SIGTERM, SIGHUP); the glove was released first |
-///
-/// When several apply the most severe wins: 4, then 3, then 130, then 2, then 1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ExitStatus {
-    /// 0.
-    Success,
-    /// 1.
-    FrameErrors,
-    /// 2.
-    Error,
-    /// 3.
-    SafetyFault,
-    /// 4.
-    ActuatorFailure,
-    /// 130.
-    Signal,
-}
-
-impl ExitStatus {
-    /// The process exit code.
-    pub fn code(self) -> u8 {
-        match self {
-            ExitStatus::Success => 0,
-            ExitStatus::FrameErrors => 1,
-            ExitStatus::Error => 2,
-            ExitStatus::SafetyFault => 3,
-            ExitStatus::ActuatorFailure => 4,
-            ExitStatus::Signal => 130,
-        }
-    }
-}
-
 /// Why the loop ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum EndReason {
@@ -314,6 +272,8 @@ pub struct Outcome {
     pub release_unconfirmed: bool,
     /// Frames the source could not deliver or the detector refused (each logged).
     pub frame_errors: u64,
+    /// Every fault the supervisor latched during the run (also those cleared by a re-arm).
+    pub faults_seen: FaultSet,
     /// Grasps started (transitions into Closing).
     pub closes: u64,
     /// Statistics.
@@ -324,22 +284,26 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// The exit status (see [`ExitStatus`]).
-    pub fn exit_status(&self) -> ExitStatus {
+    /// How the run ended, for the exit status ([`RunOutcome::exit_code`], documented in
+    /// `docs/safety.md`): an unconfirmed release at the end is an actuator failure; then the
+    /// faults the supervisor latched during the run ([`RunOutcome::from_run`]); a run ended by
+    /// an error is a usage error (2) unless a fault outranks it.
+    pub fn run_outcome(&self) -> RunOutcome {
         if self.release_unconfirmed {
-            ExitStatus::ActuatorFailure
-        } else if self.faulted {
-            ExitStatus::SafetyFault
-        } else if self.end == EndReason::Signal {
-            ExitStatus::Signal
-        } else if matches!(self.end, EndReason::Error(_) | EndReason::SourceFailed(_))
-            || matches!(&self.viz, Some(Err(_)))
-        {
-            ExitStatus::Error
-        } else if self.frame_errors > 0 {
-            ExitStatus::FrameErrors
-        } else {
-            ExitStatus::Success
+            return RunOutcome::ActuatorFailure;
+        }
+        let mut faults = self.faults_seen;
+        if self.end == EndReason::Signal {
+            faults.insert(exograsp_control::Fault::Signal);
+        }
+        match RunOutcome::from_run(faults, self.frame_errors) {
+            RunOutcome::Success | RunOutcome::FrameErrors
+                if matches!(self.end, EndReason::Error(_) | EndReason::SourceFailed(_))
+                    || matches!(&self.viz, Some(Err(_))) =>
+            {
+                RunOutcome::Usage
+            }
+            o => o,
         }
     }
 }
@@ -407,6 +371,9 @@ struct LoopState {
     timeline: Timeline,
     last_extent_mm: Option<[f64; 3]>,
     faulted: bool,
+    faults_seen: FaultSet,
+    /// A termination signal has been received (kept set for the supervisor).
+    signal: bool,
     frame_errors: u64,
     closes: u64,
     now_s: f64,
@@ -488,6 +455,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 timeline: Timeline::new(),
                 last_extent_mm: None,
                 faulted: false,
+                faults_seen: FaultSet::default(),
+                signal: false,
                 frame_errors: 0,
                 closes: 0,
                 now_s: 0.0,
@@ -542,9 +511,11 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
     /// by [`RunLoop::shutdown`]).
     pub fn step(&mut self, now_s: f64, requests: &Requests) -> anyhow::Result<Option<EndReason>> {
         self.st.now_s = now_s;
-        if requests.signal.swap(false, Ordering::SeqCst) {
+        if self.st.signal {
+            // The step after the signal reached the supervisor: end through the release path.
             return Ok(Some(EndReason::Signal));
         }
+        self.st.signal = requests.signal.load(Ordering::SeqCst);
         if requests.stop.swap(false, Ordering::SeqCst) {
             return Ok(Some(EndReason::Stopped));
         }
@@ -568,6 +539,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         };
         // 3–5. Actuator, script, user requests → control → command.
         let reading = self.sense(now_s)?;
+        let phase_before = self.st.phase.0;
         let out = self.control(&frame, &reading, requests, now_s);
         if out.state.mode.phase != self.st.phase.0 {
             self.st.phase = (out.state.mode.phase, now_s);
@@ -580,11 +552,20 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         if out.state.supervisor == SupervisorState::Faulted {
             self.st.faulted = true;
         }
+        self.st.faults_seen = self.st.faults_seen.union(out.state.latched_faults);
         let force_n = reading.contact_force_n.or(out.state.force_n);
         // 6. Visualisation, after the command went out (hands over, never waits in real time).
         self.visualise(&frame, &out, force_n, now_s);
         // 7. Log and timeline.
-        self.record(&frame, &out, force_n, latency_ms, processing_ms, now_s)?;
+        self.record(
+            &frame,
+            &out,
+            force_n,
+            latency_ms,
+            processing_ms,
+            phase_before,
+            now_s,
+        )?;
         // 8. Stats on demand.
         self.stats_line(delivery, requests, now_s);
         Ok(None)
@@ -684,7 +665,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             .detect(&f.depth, &f.intrinsics, &mut self.clock)
         {
             Ok(det) => {
-                let info = FrameInfo::from_depth(f.frame_number, &f.depth);
+                let info = FrameInfo::from_depth(f.frame_number, &f.depth)
+                    .with_source_time_s(f.timestamp_s);
                 if let Some(t) = det.target {
                     self.st.last_extent_mm = det
                         .clusters
@@ -748,7 +730,14 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             estop: tick.estop,
             commands,
         };
-        let out = self.controller.step(&inputs, now_s);
+        let safety = SafetyInputs {
+            signal: self.st.signal,
+            board_faults: reading.board_faults,
+            release_confirmed: reading.release_confirmed,
+            release_failed: false,
+            closure_measured: reading.closure_measured,
+        };
+        let out = self.controller.step_with(&inputs, &safety, now_s);
         for ev in &out.events {
             if let EventKind::Mode { to, .. } = ev.kind {
                 match to {
@@ -800,6 +789,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
 
     /// Timeline lines and log records of the step: supervisor events first, then the frame,
     /// then every event.
+    #[allow(clippy::too_many_arguments)]
     fn record(
         &mut self,
         frame: &Option<Processed>,
@@ -807,6 +797,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         force_n: Option<f64>,
         latency_ms: Option<f64>,
         processing_ms: f64,
+        phase_before: Phase,
         now_s: f64,
     ) -> anyhow::Result<()> {
         let truth = frame
@@ -818,6 +809,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             force_n,
             delay_s: self.options.controller.vision.delay_s,
             truth: truth.map(|t| timeline::truth_note(Some(t))),
+            phase_before,
         };
         let is_sup = |e: &&exograsp_control::Event| matches!(e.kind, EventKind::Supervisor { .. });
         for ev in out.events.iter().filter(is_sup) {
@@ -991,6 +983,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             faulted: self.st.faulted,
             release_unconfirmed,
             frame_errors: self.st.frame_errors,
+            faults_seen: self.st.faults_seen,
             closes: self.st.closes,
             summary,
             viz: None,

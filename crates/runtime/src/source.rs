@@ -426,9 +426,6 @@ fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, Sour
 pub struct SimSource {
     inner: ApproachSource,
     fps: f64,
-    /// Frames still to give after the sequence (the dwell), and the last frame to repeat.
-    dwell_left: usize,
-    last: Option<(Frame, GroundTruth)>,
     truth: Option<FrameTruth>,
 }
 
@@ -473,12 +470,13 @@ impl SimSource {
             seed: s.seed,
             approached: vec![object],
         };
-        let inner = ApproachSource::new(spec, 0).map_err(|e| fail(e.to_string()))?;
+        // Dwell: the camera stays at the final pose (the user holds the object).
+        let inner = ApproachSource::new(spec, 0)
+            .map_err(|e| fail(e.to_string()))?
+            .with_dwell((s.dwell_s * s.fps).round() as usize);
         Ok(Self {
             inner,
             fps: s.fps,
-            dwell_left: (s.dwell_s * s.fps).round() as usize,
-            last: None,
             truth: None,
         })
     }
@@ -491,30 +489,9 @@ impl SimSource {
 
 impl DepthSource for SimSource {
     fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
-        self.truth = None;
-        if let Some(f) = self.inner.next_frame()? {
-            let gt = self.inner.truth().cloned();
-            if let Some(gt) = &gt {
-                self.truth = FrameTruth::of(gt.clone());
-            }
-            if self.dwell_left > 0 {
-                self.last = gt.map(|gt| (f.clone(), gt));
-            }
-            return Ok(Some(f));
-        }
-        // Dwell: the camera stays at the final pose (the user holds the object); the last
-        // frame again, with new numbers and times.
-        let Some((last, gt)) = self.last.as_mut() else {
-            return Ok(None);
-        };
-        if self.dwell_left == 0 {
-            return Ok(None);
-        }
-        self.dwell_left -= 1;
-        last.frame_number += 1;
-        last.timestamp_s = last.frame_number as f64 / self.fps;
-        self.truth = FrameTruth::of(gt.clone());
-        Ok(Some(last.clone()))
+        let f = self.inner.next_frame()?;
+        self.truth = self.inner.truth().cloned().and_then(FrameTruth::of);
+        Ok(f)
     }
 
     fn nominal_fps(&self) -> Option<f64> {

@@ -7,7 +7,7 @@ use exograsp_core::Detection;
 use crate::source::FrameTruth;
 
 /// Measurements of the step an event happened in.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct StepView {
     /// Servo command of the step.
     pub command: u8,
@@ -19,6 +19,9 @@ pub struct StepView {
     pub delay_s: f64,
     /// Ground truth of this step's frame, in words (simulator only).
     pub truth: Option<String>,
+    /// The controller's phase before this step (when a fault was detected): the supervisor's
+    /// reaction depends on it.
+    pub phase_before: Phase,
 }
 
 /// Builds timeline lines.
@@ -85,10 +88,14 @@ impl Timeline {
                 (SupervisorState::Armed, _) => "armed".into(),
                 (SupervisorState::Disarmed, _) => "disarmed (safe state)".into(),
                 (SupervisorState::Faulted, Reason::Fault { fault, detail }) => {
-                    format!(
-                        "FAULT {}: {detail} — safe state, glove released",
-                        fault_name(*fault)
-                    )
+                    use exograsp_control::supervisor::{reaction, Reaction};
+                    let what = match reaction(*fault, v.phase_before) {
+                        Reaction::Open => "safe state, glove released",
+                        Reaction::Stop => "servo stopped",
+                        Reaction::KeepHoldingAndAlert => "keeping the hold (servo stopped), alert",
+                        Reaction::AlertOnly => "alert",
+                    };
+                    format!("FAULT {}: {detail} — {what}", fault_name(*fault))
                 }
                 (SupervisorState::Faulted, r) => format!("FAULT ({r:?}) — safe state"),
             },

@@ -228,6 +228,26 @@ pub struct ApproachSequence {
 }
 
 impl ApproachSequence {
+    /// Extends the sequence by `frames` frames at `fps` in which the camera stays at its last
+    /// pose (the wearer holds still; each frame is rendered with its own sensor noise).
+    pub fn dwell(&mut self, frames: usize, fps: f64) {
+        let (Some(&pose), Some(&t_last)) = (self.poses.last(), self.times_s.last()) else {
+            return;
+        };
+        let phase = self.phases.last().copied();
+        let carried = self.carried.last().copied().flatten();
+        let occlusion = self.hand_occlusion.last().copied().unwrap_or(0.0);
+        for k in 1..=frames {
+            self.poses.push(pose);
+            self.times_s.push(t_last + k as f64 / fps);
+            if let Some(p) = phase {
+                self.phases.push(p);
+            }
+            self.carried.push(carried);
+            self.hand_occlusion.push(occlusion);
+        }
+    }
+
     /// The object the hand approaches: `None` for `pass-by` and `rest`.
     pub fn approached(&self) -> Option<usize> {
         self.protocol

@@ -40,6 +40,14 @@ impl ApproachSource {
         })
     }
 
+    /// After the sequence the camera stays at its last pose for `frames` more frames (rendered
+    /// each with its own noise): a wearer holding still.
+    pub fn with_dwell(mut self, frames: usize) -> Self {
+        let fps = self.spec.approach.fps;
+        self.sequence.dwell(frames, fps);
+        self
+    }
+
     /// The drawn sequence (scene, trajectory, phases).
     pub fn sequence(&self) -> &ApproachSequence {
         &self.sequence

@@ -19,10 +19,10 @@
 //!   processed frame and controller tick streamed to Rerun, off the loop's thread; in real time
 //!   a frame arriving while the logger is busy is skipped for visualisation, never waited for
 //!   (see `crate::viz`).
-//! - Exit status ([`exograsp_runtime::ExitStatus`]): 0 = the run ended normally, 1 = frames
-//!   could not be read or processed, 2 = a usage error or an error that ended the run, 3 = the
-//!   safety supervisor faulted, 4 = the release at the end was not confirmed (ALARM), 130 =
-//!   stopped by SIGINT / SIGTERM / SIGHUP. The glove is released and the log flushed first
+//! - Exit status ([`exograsp_control::RunOutcome`], `docs/safety.md`): 0 = the run ended
+//!   normally, 1 = frames could not be read or processed, 2 = a usage error or an error that
+//!   ended the run, 3 = a safety fault latched, 4 = an actuator failure (heartbeat, board fault,
+//!   the release not confirmed: ALARM), 5 = stopped by SIGINT / SIGTERM / SIGHUP. The glove is released and the log flushed first
 //!   whenever the loop had started.
 
 use std::io::{BufRead, Write};
@@ -36,9 +36,7 @@ use exograsp_control::script::Script;
 use exograsp_control::{ControllerConfig, ModeKind};
 use exograsp_runtime::actuator::ActuatorSpec;
 use exograsp_runtime::source::{parse_size, SimSpec, SourceSpec};
-use exograsp_runtime::{
-    check_positive, EndReason, ExitStatus, Outcome, Requests, RunLoop, RunOptions, Sinks,
-};
+use exograsp_runtime::{check_positive, EndReason, Outcome, Requests, RunLoop, RunOptions, Sinks};
 
 use crate::viz::{RerunArgs, RunViz};
 
@@ -352,7 +350,7 @@ pub(crate) fn execute(
     Ok(outcome)
 }
 
-/// The exit status of a finished run ([`exograsp_runtime::ExitStatus`]); prints the end report
+/// The exit status of a finished run ([`exograsp_control::RunOutcome`]); prints the end report
 /// to stderr, with an ALARM line when the glove could not be confirmed open.
 pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
     for l in outcome.summary.lines() {
@@ -363,18 +361,18 @@ pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
         Some(Err(e)) => eprintln!("visualisation failed: {e}"),
         None => {}
     }
-    let status = outcome.exit_status();
+    let status = outcome.run_outcome();
     match &outcome.released {
         Err(e) => eprintln!(
             "exograsp: ALARM: the glove could not be released: {e} — open it by hand (exit {})",
-            status.code()
+            status.exit_code()
         ),
         Ok(r) if !r.open => eprintln!(
             "exograsp: ALARM: the glove did not report open after the release{} — check it \
              (exit {})",
             r.closure
                 .map_or_else(String::new, |c| format!(" (closure {c:.2})")),
-            status.code()
+            status.exit_code()
         ),
         Ok(_) => {}
     }
@@ -395,18 +393,18 @@ pub(crate) fn finish(outcome: &Outcome) -> anyhow::Result<ExitCode> {
     if outcome.faulted && !outcome.release_unconfirmed {
         eprintln!("the safety supervisor faulted during the run (see the timeline / log)");
     }
-    if status == ExitStatus::FrameErrors {
+    if status == exograsp_control::RunOutcome::FrameErrors {
         eprintln!(
             "{} frame{} could not be read or processed (see the timeline / log)",
             outcome.frame_errors,
             if outcome.frame_errors == 1 { "" } else { "s" }
         );
     }
-    Ok(ExitCode::from(status.code()))
+    Ok(ExitCode::from(status.exit_code()))
 }
 
-/// SIGINT, SIGTERM and SIGHUP ask the loop to end; it then releases the glove, writes the
-/// `shutdown`, `released` and `end` records and exits 130.
+/// SIGINT, SIGTERM and SIGHUP ask the loop to end; the supervisor gets the `signal` fault, the
+/// loop releases the glove, writes the `shutdown`, `released` and `end` records and exits 5.
 pub(crate) fn install_signal_handler(requests: &Arc<Requests>) -> anyhow::Result<()> {
     let r = Arc::clone(requests);
     ctrlc::set_handler(move || r.signal.store(true, Ordering::SeqCst))

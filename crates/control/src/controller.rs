@@ -26,7 +26,7 @@ use crate::servo::{LimitFlags, ServoConfig, VelocityPid, SERVO_STOP};
 use crate::supervisor::{
     FaultSet, FrameInfo, Supervisor, SupervisorConfig, SupervisorInputs, SupervisorState,
 };
-use crate::vision::{TargetObservation, VisionConfig, VisionMode};
+use crate::vision::{TargetIdentity, TargetObservation, VisionConfig, VisionMode};
 
 /// Which control mode drives the glove.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -177,6 +177,10 @@ pub struct ControllerState {
     pub tau_mm: Option<f64>,
     /// Gated target distance of the last frame (vision mode), mm.
     pub target_distance_mm: Option<f64>,
+    /// The vision mode's target: track id, cluster id, centroid (camera frame, mm), whether it
+    /// is locked (see [`TargetIdentity`]); `None` in the other modes or without a target.
+    #[serde(default)]
+    pub target: Option<TargetIdentity>,
     /// Last measured fingertip force, N.
     pub force_n: Option<f64>,
     /// Last measured closure.
@@ -198,7 +202,7 @@ pub struct Output {
 
 #[derive(Debug, Clone, PartialEq)]
 enum Mode {
-    Vision(VisionMode),
+    Vision(Box<VisionMode>),
     Force(ForceMode),
     Button(PushButtonMode),
 }
@@ -225,7 +229,7 @@ impl Controller {
     pub fn new(cfg: ControllerConfig) -> Result<Self, ControlError> {
         cfg.validate()?;
         let mode = match cfg.mode {
-            ModeKind::Vision => Mode::Vision(VisionMode::new(cfg.vision.clone())),
+            ModeKind::Vision => Mode::Vision(Box::new(VisionMode::new(cfg.vision.clone()))),
             ModeKind::Force => Mode::Force(ForceMode::new(cfg.force.clone(), &cfg.fsr)),
             ModeKind::Button => Mode::Button(PushButtonMode),
         };
@@ -263,6 +267,10 @@ impl Controller {
                 _ => None,
             },
             target_distance_mm: self.target_distance_mm,
+            target: match &self.mode {
+                Mode::Vision(v) => v.target(),
+                _ => None,
+            },
             force_n: self.force_n,
             closure: self.closure,
         }
@@ -326,8 +334,14 @@ impl Controller {
         let observation = inputs
             .depth
             .and_then(|d| TargetObservation::from_detection(d.detection, self.cfg.vision.gate));
-        if inputs.depth.is_some() {
-            self.target_distance_mm = observation.map(|o| o.distance_mm);
+        if let Some(d) = inputs.depth {
+            self.target_distance_mm = match &mut self.mode {
+                Mode::Vision(v) => {
+                    v.observe(d.detection, now);
+                    v.target().map(|t| t.distance_mm)
+                }
+                _ => observation.map(|o| o.distance_mm),
+            };
         }
         if !armed {
             self.cycle.release(Reason::SafeState, &mut ctx);
@@ -343,7 +357,7 @@ impl Controller {
             match &mut self.mode {
                 Mode::Vision(v) => {
                     if inputs.depth.is_some() {
-                        v.on_frame(observation.as_ref(), motor_state, &mut self.cycle, &mut ctx);
+                        v.decide(motor_state, &mut self.cycle, &mut ctx);
                     } else {
                         v.tick(motor_state, &mut self.cycle, &mut ctx);
                     }

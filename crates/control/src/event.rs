@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::intent::IntentReason;
 use crate::supervisor::{Fault, SupervisorState};
 
 /// Phase of a grasp cycle, shared by the three control modes (only the vision mode uses
@@ -120,6 +121,9 @@ pub enum Reason {
     UserArm,
     /// The user disarmed the controller.
     UserDisarm,
+    /// Vision mode with target rule `intent` (departs from the paper): a lock, close or cancel
+    /// on a tracked object, with the track and cluster ids and the numbers behind it.
+    Intent(IntentReason),
 }
 
 /// What happened.

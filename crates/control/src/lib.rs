@@ -8,6 +8,8 @@
 //! | concept | module | paper |
 //! |---|---|---|
 //! | vision mode: eq. 15, `motor_state`, 3 s delay, k-of-n hysteresis | [`vision`] | eq. 15, Alg. 1, Sec. III-A |
+//! | cluster tracking across frames (stable ids, gating, merges, splits) | [`track`] | departs (eq. 14 is per frame) |
+//! | intent rule: the approached object over time; withdraw / pass-by cancels | [`intent`] | departs from eq. 14 (option `vision.target_rule`) |
 //! | adaptive trigger distance τ | [`tau`] | Sec. II-C |
 //! | FSR divider, ADC, power-law model, calibration | [`fsr`] | Sec. II-B, II-D |
 //! | force-sensing mode, Δ5 dead zone | [`force`] | Sec. II-D |
@@ -36,10 +38,12 @@ pub mod event;
 pub mod force;
 pub mod fsr;
 pub mod glove_sim;
+pub mod intent;
 pub mod script;
 pub mod servo;
 pub mod supervisor;
 pub mod tau;
+pub mod track;
 pub mod vision;
 
 pub use controller::{

@@ -30,6 +30,35 @@
 //!   away or put the object down), so a release never re-triggers a close on the same object.
 //!
 //! With the defaults (3 of 5) one noisy frame neither arms nor cancels.
+//!
+//! The above is target rule `eq14` ([`VisionConfig::target_rule`], the default and the paper's
+//! reading). Target rule `intent` departs from the paper: clusters are tracked across frames
+//! ([`crate::track`]) and the target is the object the hand is closing on over time
+//! ([`crate::intent`]). With it, per frame ([`VisionMode::observe`], then
+//! [`VisionMode::decide`]):
+//!
+//! * Idle → **Armed** (lock) when the selected track is *in* in `trigger_frames` of the window:
+//!   seen, gated distance < τ (its extent), bearing ≤ `intent.max_bearing_deg`, approached by
+//!   ≥ `intent.min_approach_mm` and not receding faster than `intent.withdraw_mm_per_s`. A new
+//!   selection restarts the count. The lock then follows that **track id**, whatever the
+//!   cluster ids, merges or splits.
+//! * Armed → Idle (cancel) when `cancel_frames` of the window are *out* for the locked track:
+//!   **withdraw** (range rate > `intent.withdraw_mm_per_s`), **pass-by** (bearing >
+//!   `intent.pass_by_bearing_deg`, or its ray turned by > `intent.pass_by_sweep_deg` since the
+//!   lock), moved away (≥ τ + `hysteresis_mm`), or **lost** in a valid frame beyond
+//!   `intent.contact_range_mm`. Within the contact range, and in frames with too few valid
+//!   points, nothing counts against the lock (the hand hides the object, or it is inside the
+//!   camera's minimum range). `motor_state` false and the release triggers cancel as with eq14.
+//! * Armed → **Closing** (commit) when `delay_s` has elapsed *and* the hand is at the object
+//!   (range ≤ `intent.commit_range_mm`) or still closing on it (faster than
+//!   `intent.commit_closing_mm_per_s`); otherwise the close waits, Armed.
+//! * Once Closing has started nothing in the vision mode cancels or releases: losing the target
+//!   at close range is expected (releases come from the cycle, the buttons and the supervisor).
+//! * Post-grasp **lockout**: back in Idle, no new lock until `cancel_frames` of the window are
+//!   *away* frames: a valid frame with the table's normal within `intent.upright_max_deg` of its
+//!   normal at the lock (palm-down, or no plane, is not away) and no seen object within
+//!   τ + `hysteresis_mm` at a bearing ≤ `intent.pass_by_bearing_deg` (a held object, fixed in
+//!   the camera frame near the lens, is not away).
 
 use exograsp_core::config::{ControlGate, ControlLawConfig};
 use exograsp_core::{Detection, Status};
@@ -38,7 +67,59 @@ use serde::{Deserialize, Serialize};
 use crate::cycle::GraspCycle;
 use crate::error::{check, finite_nonneg, finite_pos, ControlError};
 use crate::event::{Phase, Reason, StepCtx};
+use crate::intent::{
+    evidence_of_track, ray_angle_deg, Evidence, IntentConfig, IntentReason, IntentRule,
+};
 use crate::tau::TauModel;
+use crate::track::{Tracker, TrackerConfig};
+
+/// Which rule chooses the target the vision mode arms on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum VisionTargetRule {
+    /// `"eq14"`: the paper's rule, faithfully — each frame's eq. 14 target
+    /// ([`exograsp_core::Detection::target`]) with the frame-count hysteresis and centroid-jump
+    /// test described above. The tracker still runs, only to report the target's track id.
+    #[default]
+    #[serde(rename = "eq14")]
+    Eq14,
+    /// `"intent"` (departs from the paper): the object the hand is closing on over time
+    /// ([`crate::intent`]) on tracked clusters ([`crate::track`]); the lock follows the track
+    /// id, a pending grasp is cancelled on withdraw, pass-by or loss beyond the contact range,
+    /// and the post-grasp lockout holds until the table is seen again upright with no object
+    /// within τ + hysteresis near the optical axis.
+    #[serde(rename = "intent")]
+    Intent,
+}
+
+/// The vision mode's current target, for logging (camera frame).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TargetIdentity {
+    /// Track id ([`crate::track::Track::track_id`]), if the target is tracked.
+    pub track_id: Option<u64>,
+    /// Cluster id in the last frame (`None` when the locked track is hidden or coasting).
+    pub cluster_id: Option<u32>,
+    /// Centroid, mm, camera frame (estimated while hidden).
+    pub centroid_mm: [f64; 3],
+    /// Gated distance (z_o or ‖c‖₂ per [`VisionConfig::gate`]), mm.
+    pub distance_mm: f64,
+    /// Whether this is the locked target of a pending or committed grasp (target rule
+    /// `intent`, phases Armed to Releasing), rather than the current candidate.
+    pub locked: bool,
+}
+
+/// The locked track of the intent rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lock {
+    track_id: u64,
+    ray_mm: [f64; 3],
+    normal: Option<[f64; 3]>,
+    centroid_mm: [f64; 3],
+    cluster_id: Option<u32>,
+    last_range_mm: f64,
+    last_distance_mm: f64,
+    last_range_rate_mm_per_s: f64,
+    frames_missing: u32,
+}
 
 /// Parameters of the vision mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,8 +140,16 @@ pub struct VisionConfig {
     /// Hysteresis band above τ, mm: *moved away* means d ≥ τ + this. Default 50 mm.
     pub hysteresis_mm: f64,
     /// A target centroid moving more than this between consecutive frames is a different
-    /// object, mm. Default 100 mm (3 m/s at 30 fps, faster than a reaching hand).
+    /// object, mm. Default 100 mm (3 m/s at 30 fps, faster than a reaching hand). Target rule
+    /// `eq14` only.
     pub jump_mm: f64,
+    /// Target rule: `"eq14"` (default, the paper) or `"intent"` (departs from the paper); see
+    /// [`VisionTargetRule`].
+    pub target_rule: VisionTargetRule,
+    /// Cluster tracker (both rules: with `eq14` only for the logged track id).
+    pub tracker: TrackerConfig,
+    /// Intent rule and its arming, cancelling and lockout thresholds (target rule `intent`).
+    pub intent: IntentConfig,
 }
 
 impl Default for VisionConfig {
@@ -74,6 +163,9 @@ impl Default for VisionConfig {
             cancel_frames: 3,
             hysteresis_mm: 50.0,
             jump_mm: 100.0,
+            target_rule: VisionTargetRule::Eq14,
+            tracker: TrackerConfig::default(),
+            intent: IntentConfig::default(),
         }
     }
 }
@@ -129,7 +221,9 @@ impl VisionConfig {
             &f("jump_mm"),
             "a finite value > 0",
             self.jump_mm,
-        )
+        )?;
+        self.tracker.validate(&f("tracker"))?;
+        self.intent.validate(&f("intent"))
     }
 }
 
@@ -213,6 +307,16 @@ pub struct VisionMode {
     last_centroid: Option<[f64; 3]>,
     jump_run: u32,
     tau_mm: f64,
+    tracker: Tracker,
+    intent: IntentRule,
+    frame_obs: Option<TargetObservation>,
+    frame_eq14_cluster: Option<u32>,
+    frame_status: Status,
+    frame_normal: Option<[f64; 3]>,
+    frame_time_s: f64,
+    lock: Option<Lock>,
+    held: Option<Lock>,
+    candidate: Option<u64>,
 }
 
 impl VisionMode {
@@ -220,7 +324,6 @@ impl VisionMode {
     pub fn new(cfg: VisionConfig) -> Self {
         let tau_mm = cfg.tau.tau_mm(None);
         Self {
-            cfg,
             in_mask: 0,
             out_mask: 0,
             seen_phase: Phase::Idle,
@@ -228,6 +331,17 @@ impl VisionMode {
             last_centroid: None,
             jump_run: 0,
             tau_mm,
+            tracker: Tracker::new(cfg.tracker.clone()),
+            intent: IntentRule::new(cfg.intent.clone()),
+            frame_obs: None,
+            frame_eq14_cluster: None,
+            frame_status: Status::NoObjects,
+            frame_normal: None,
+            frame_time_s: 0.0,
+            lock: None,
+            held: None,
+            candidate: None,
+            cfg,
         }
     }
 
@@ -253,6 +367,296 @@ impl VisionMode {
         self.out_mask = 0;
         self.last_centroid = None;
         self.jump_run = 0;
+        self.candidate = None;
+    }
+
+    /// The cluster tracker (updated by [`VisionMode::observe`]).
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
+    /// The intent rule's state (updated by [`VisionMode::observe`] with either target rule, so
+    /// that both can be compared on the same frames).
+    pub fn intent(&self) -> &IntentRule {
+        &self.intent
+    }
+
+    /// The current target: with `eq14`, the last frame's eq. 14 target; with `intent`, the
+    /// locked track from arming until the end of the grasp, else the selected candidate.
+    pub fn target(&self) -> Option<TargetIdentity> {
+        match self.cfg.target_rule {
+            VisionTargetRule::Eq14 => self.frame_obs.map(|o| TargetIdentity {
+                track_id: self
+                    .frame_eq14_cluster
+                    .and_then(|c| self.tracker.track_of_cluster(c))
+                    .map(|t| t.track_id),
+                cluster_id: self.frame_eq14_cluster,
+                centroid_mm: o.centroid_mm,
+                distance_mm: o.distance_mm,
+                locked: false,
+            }),
+            VisionTargetRule::Intent => {
+                if let Some(l) = self.lock.or(self.held.filter(|_| {
+                    matches!(
+                        self.seen_phase,
+                        Phase::Closing | Phase::Holding | Phase::Releasing
+                    )
+                })) {
+                    Some(TargetIdentity {
+                        track_id: Some(l.track_id),
+                        cluster_id: l.cluster_id,
+                        centroid_mm: l.centroid_mm,
+                        distance_mm: l.last_distance_mm,
+                        locked: true,
+                    })
+                } else {
+                    self.intent.selected().map(|e| TargetIdentity {
+                        track_id: Some(e.track_id),
+                        cluster_id: e.cluster_id,
+                        centroid_mm: e.centroid_mm,
+                        distance_mm: self.gated(e.centroid_mm),
+                        locked: false,
+                    })
+                }
+            }
+        }
+    }
+
+    /// The gated distance (z_o or ‖c‖₂) of a centroid, mm.
+    fn gated(&self, c: [f64; 3]) -> f64 {
+        match self.cfg.gate {
+            ControlGate::Z => c[2],
+            ControlGate::Norm => crate::track::norm(c),
+        }
+    }
+
+    /// Takes in a new frame at `now_s`: updates the tracker and the intent rule and keeps the
+    /// frame's eq. 14 target and table plane for [`VisionMode::decide`]. Call it for every
+    /// frame, also while the supervisor is not armed (the tracks then stay current).
+    pub fn observe(&mut self, det: &Detection, now_s: f64) {
+        self.tracker.update(det, now_s);
+        self.intent.update(&self.tracker, now_s);
+        self.frame_obs = TargetObservation::from_detection(det, self.cfg.gate);
+        self.frame_eq14_cluster = self.frame_obs.and(det.target.map(|t| t.id));
+        self.frame_status = det.status;
+        self.frame_normal = det.plane.map(|p| p.plane.normal);
+        self.frame_time_s = now_s;
+        if let Some(l) = self.lock.as_mut() {
+            if let Some(t) = self.tracker.track(l.track_id) {
+                l.centroid_mm = t.centroid_mm;
+                l.cluster_id = t.cluster_id;
+            } else {
+                l.cluster_id = None;
+            }
+        }
+    }
+
+    /// Decides on the frame last passed to [`VisionMode::observe`] under `motor_state`: the
+    /// configured target rule may arm, cancel or clear the lockout; then the time rules of
+    /// [`VisionMode::tick`] run.
+    pub fn decide(&mut self, motor_state: bool, cycle: &mut GraspCycle, ctx: &mut StepCtx<'_>) {
+        match self.cfg.target_rule {
+            VisionTargetRule::Eq14 => {
+                let obs = self.frame_obs;
+                self.on_frame(obs.as_ref(), motor_state, cycle, ctx);
+            }
+            VisionTargetRule::Intent => self.on_frame_intent(motor_state, cycle, ctx),
+        }
+    }
+
+    /// [`VisionMode::observe`] then [`VisionMode::decide`], at the step's time.
+    pub fn on_detection(
+        &mut self,
+        det: &Detection,
+        motor_state: bool,
+        cycle: &mut GraspCycle,
+        ctx: &mut StepCtx<'_>,
+    ) {
+        self.observe(det, ctx.now_s);
+        self.decide(motor_state, cycle, ctx);
+    }
+
+    fn push_in(&mut self, is_in: bool) -> u32 {
+        let w = self.window();
+        self.in_mask = ((self.in_mask << 1) | is_in as u32) & w;
+        self.in_mask.count_ones()
+    }
+
+    fn push_out(&mut self, is_out: bool) -> u32 {
+        let w = self.window();
+        self.out_mask = ((self.out_mask << 1) | is_out as u32) & w;
+        self.out_mask.count_ones()
+    }
+
+    /// Post-grasp lockout (intent): the table is seen upright again (the plane normal within
+    /// `upright_max_deg` of the normal at the lock) and no confirmed object is within
+    /// τ + hysteresis near the optical axis.
+    fn away_frame(&self) -> bool {
+        if !matches!(self.frame_status, Status::Ok | Status::NoObjects) {
+            return false;
+        }
+        let reference = self.held.and_then(|h| h.normal);
+        if let (Some(n), Some(r)) = (self.frame_normal, reference) {
+            if ray_angle_deg(n, r) > self.cfg.intent.upright_max_deg {
+                return false;
+            }
+        }
+        !self.intent.evidence().iter().any(|e| {
+            e.visible
+                && e.bearing_deg <= self.cfg.intent.pass_by_bearing_deg
+                && self.gated(e.centroid_mm)
+                    < self.cfg.tau.tau_mm(Some(e.max_extent_mm)) + self.cfg.hysteresis_mm
+        })
+    }
+
+    /// Whether `e` counts as *in* for arming (intent).
+    fn intent_in(&mut self, e: &Evidence) -> bool {
+        let ic = &self.cfg.intent;
+        let tau = self.cfg.tau.tau_mm(Some(e.max_extent_mm));
+        self.tau_mm = tau;
+        e.visible
+            && self.gated(e.centroid_mm) < tau
+            && e.bearing_deg <= ic.max_bearing_deg
+            && e.approached_mm >= ic.min_approach_mm
+            && e.range_rate_mm_per_s <= ic.withdraw_mm_per_s
+    }
+
+    /// Classifies the locked track in this frame: `Some(reason)` = *out*, `None` = not out.
+    fn locked_out_reason(&mut self) -> Option<IntentReason> {
+        let ic = self.cfg.intent.clone();
+        let lock = self.lock?;
+        let frames = 1 + (ic.window_s * 1000.0) as usize; // only persistence uses it
+        let evidence = self.intent.evidence_of(lock.track_id).copied().or_else(|| {
+            self.tracker
+                .track(lock.track_id)
+                .map(|t| evidence_of_track(t, self.frame_time_s, ic.window_s, frames))
+        });
+        // A frame with too few valid points (something within the camera's minimum range, the
+        // hand occluding) says nothing about where the locked object went.
+        let blind = self.frame_status == Status::InvalidFrame;
+        let lost = |l: &Lock| {
+            (!blind && l.last_range_mm > ic.contact_range_mm).then_some(IntentReason::Lost {
+                track_id: l.track_id,
+                last_range_mm: l.last_range_mm,
+                frames_missing: l.frames_missing,
+            })
+        };
+        let Some(e) = evidence.filter(|e| e.visible) else {
+            let l = self.lock.as_mut()?;
+            l.frames_missing = l.frames_missing.saturating_add(1);
+            let l = *l;
+            return lost(&l);
+        };
+        let distance_mm = self.gated(e.centroid_mm);
+        let tau_mm = self.cfg.tau.tau_mm(Some(e.max_extent_mm));
+        self.tau_mm = tau_mm;
+        if let Some(l) = self.lock.as_mut() {
+            l.frames_missing = 0;
+            l.last_range_mm = e.range_mm;
+            l.last_distance_mm = distance_mm;
+            l.last_range_rate_mm_per_s = e.range_rate_mm_per_s;
+        }
+        if e.range_mm <= ic.contact_range_mm {
+            return None;
+        }
+        let sweep_deg = ray_angle_deg(lock.ray_mm, e.centroid_mm);
+        if e.range_rate_mm_per_s > ic.withdraw_mm_per_s {
+            Some(IntentReason::Withdrawn {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                range_rate_mm_per_s: e.range_rate_mm_per_s,
+                withdraw_mm_per_s: ic.withdraw_mm_per_s,
+            })
+        } else if e.bearing_deg > ic.pass_by_bearing_deg || sweep_deg > ic.pass_by_sweep_deg {
+            Some(IntentReason::PassedBy {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                bearing_deg: e.bearing_deg,
+                sweep_deg,
+            })
+        } else if distance_mm >= tau_mm + self.cfg.hysteresis_mm {
+            Some(IntentReason::MovedAway {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                tau_mm,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Target rule `intent` on the observed frame (see [`VisionTargetRule::Intent`]).
+    fn on_frame_intent(
+        &mut self,
+        motor_state: bool,
+        cycle: &mut GraspCycle,
+        ctx: &mut StepCtx<'_>,
+    ) {
+        self.sync_phase(cycle);
+        match cycle.phase() {
+            Phase::Idle => {
+                if !motor_state {
+                    self.in_mask = 0;
+                } else if self.lockout {
+                    let away = self.away_frame();
+                    if self.push_out(away) >= self.cfg.cancel_frames {
+                        self.lockout = false;
+                        self.held = None;
+                        self.in_mask = 0;
+                        self.out_mask = 0;
+                    }
+                } else {
+                    let sel = self.intent.selected().copied();
+                    let id = sel.map(|e| e.track_id);
+                    if id != self.candidate {
+                        self.in_mask = 0;
+                        self.candidate = id;
+                    }
+                    let is_in = sel.is_some_and(|e| self.intent_in(&e));
+                    if self.push_in(is_in) >= self.cfg.trigger_frames {
+                        if let Some(e) = sel {
+                            let distance_mm = self.gated(e.centroid_mm);
+                            self.lock = Some(Lock {
+                                track_id: e.track_id,
+                                ray_mm: e.centroid_mm,
+                                normal: self.frame_normal,
+                                centroid_mm: e.centroid_mm,
+                                cluster_id: e.cluster_id,
+                                last_range_mm: e.range_mm,
+                                last_distance_mm: distance_mm,
+                                last_range_rate_mm_per_s: e.range_rate_mm_per_s,
+                                frames_missing: 0,
+                            });
+                            let reason = IntentReason::Locked {
+                                track_id: e.track_id,
+                                cluster_id: e.cluster_id,
+                                distance_mm,
+                                tau_mm: self.tau_mm,
+                                bearing_deg: e.bearing_deg,
+                                range_rate_mm_per_s: e.range_rate_mm_per_s,
+                                approached_mm: e.approached_mm,
+                                time_to_contact_s: e.time_to_contact_s,
+                                score: e.smoothed_score,
+                            };
+                            cycle.transition(Phase::Armed, Reason::Intent(reason), ctx);
+                        }
+                    }
+                }
+            }
+            Phase::Armed => {
+                let out = self.locked_out_reason();
+                if self.push_out(out.is_some()) >= self.cfg.cancel_frames {
+                    if let Some(r) = out {
+                        cycle.transition(Phase::Idle, Reason::Intent(r), ctx);
+                    }
+                }
+            }
+            Phase::Closing | Phase::Holding | Phase::Releasing => {}
+        }
+        self.tick(motor_state, cycle, ctx);
     }
 
     fn window(&self) -> u32 {
@@ -270,6 +674,12 @@ impl VisionMode {
             self.out_mask = 0;
             if matches!(p, Phase::Closing | Phase::Holding | Phase::Releasing) {
                 self.lockout = true;
+                if let Some(l) = self.lock.take() {
+                    self.held = Some(l);
+                }
+            }
+            if p == Phase::Idle {
+                self.lock = None;
             }
             self.seen_phase = p;
         }
@@ -369,13 +779,30 @@ impl VisionMode {
         if !motor_state {
             cycle.transition(Phase::Idle, Reason::MotorStateFalse, ctx);
         } else if ctx.now_s - cycle.state().since_s >= self.cfg.delay_s - crate::TIME_EPS_S {
-            cycle.transition(
-                Phase::Closing,
-                Reason::DelayElapsed {
+            let ic = &self.cfg.intent;
+            if self.cfg.target_rule == VisionTargetRule::Intent
+                && self.lock.is_some_and(|l| {
+                    l.last_range_mm > ic.commit_range_mm
+                        && l.last_range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+                })
+            {
+                // The hand has stopped short of the locked object (or is moving away): the close
+                // waits, Armed, until the hand goes on to the object; the withdraw, pass-by and
+                // moved-away rules cancel it otherwise.
+                return;
+            }
+            let reason = match (self.cfg.target_rule, self.lock) {
+                (VisionTargetRule::Intent, Some(l)) => Reason::Intent(IntentReason::DelayElapsed {
+                    delay_s: self.cfg.delay_s,
+                    track_id: l.track_id,
+                    cluster_id: l.cluster_id,
+                    distance_mm: l.last_distance_mm,
+                }),
+                _ => Reason::DelayElapsed {
                     delay_s: self.cfg.delay_s,
                 },
-                ctx,
-            );
+            };
+            cycle.transition(Phase::Closing, reason, ctx);
         }
         self.sync_phase(cycle);
     }

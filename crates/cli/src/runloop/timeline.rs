@@ -184,5 +184,6 @@ fn reason_text(r: &Reason) -> String {
         Reason::Fault { fault, detail } => format!("fault {}: {detail}", fault_name(*fault)),
         Reason::UserArm => "armed by the user".into(),
         Reason::UserDisarm => "disarmed by the user".into(),
+        Reason::Intent(r) => r.to_string(),
     }
 }

@@ -1,0 +1,121 @@
+//! The vision mode's target rules on scripted scenes (see `scenes/mod.rs`): the paper's whole
+//! protocol with one object and in clutter, withdraw, pass-by and a resting hand.
+
+mod scenes;
+
+use exograsp_control::vision::VisionTargetRule;
+use scenes::{config, run, Outcome, Scene};
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Tally {
+    runs: usize,
+    /// Exactly one close, on the approached object.
+    grasped: usize,
+    /// Closes on something else, or a second close.
+    wrong: usize,
+    /// Any close in a scene without an approached object.
+    unwanted: usize,
+    cancels: usize,
+}
+
+fn score(s: &Scene, o: &Outcome, t: &mut Tally) {
+    t.runs += 1;
+    t.cancels += o.cancels;
+    match s.approached {
+        Some(a) => {
+            if o.closes.len() == 1 && o.closes[0] == Some(a) {
+                t.grasped += 1;
+            } else if !o.closes.is_empty() {
+                t.wrong += 1;
+            }
+        }
+        None => t.unwanted += usize::from(!o.closes.is_empty()),
+    }
+}
+
+fn measure(name: &str, scenes: &[Scene]) -> [Tally; 2] {
+    let mut out = [Tally::default(); 2];
+    for (k, rule) in [VisionTargetRule::Eq14, VisionTargetRule::Intent]
+        .into_iter()
+        .enumerate()
+    {
+        for (i, s) in scenes.iter().enumerate() {
+            let o = run(&s.objects, &s.frames, &config(rule), i as u64, 0.03);
+            score(s, &o, &mut out[k]);
+        }
+    }
+    eprintln!(
+        "{name:<34} eq14: {:>3}/{:<3} grasped, {:>2} wrong, {:>3} unwanted, {:>3} cancels | \
+         intent: {:>3}/{:<3} grasped, {:>2} wrong, {:>3} unwanted, {:>3} cancels",
+        out[0].grasped,
+        out[0].runs,
+        out[0].wrong,
+        out[0].unwanted,
+        out[0].cancels,
+        out[1].grasped,
+        out[1].runs,
+        out[1].wrong,
+        out[1].unwanted,
+        out[1].cancels
+    );
+    out
+}
+
+fn failures(scenes: &[Scene], rule: VisionTargetRule) -> Vec<String> {
+    let mut v = Vec::new();
+    for (i, s) in scenes.iter().enumerate() {
+        let o = run(&s.objects, &s.frames, &config(rule), i as u64, 0.03);
+        let ok = match s.approached {
+            Some(a) => o.closes.len() == 1 && o.closes[0] == Some(a),
+            None => o.closes.is_empty(),
+        };
+        if !ok {
+            v.push(format!("{}: {:?}", s.name, scenes::transitions(&o)));
+        }
+    }
+    v
+}
+
+/// eq. 14 against the intent rule on the same scripted sequences (`cargo test -p
+/// exograsp-control --test intent -- --nocapture` prints the table).
+#[test]
+fn intent_is_at_least_as_good_as_eq14_and_better_in_clutter() {
+    let one: Vec<Scene> = (0..40)
+        .map(|s| scenes::protocol(1000 + s, 0, false))
+        .collect();
+    let clutter: Vec<Scene> = (0..60)
+        .map(|s| scenes::protocol(2000 + s, 2 + (s as usize % 3), true))
+        .filter(|s| !scenes::approached_nearest_at_start(s))
+        .collect();
+    let withdraw: Vec<Scene> = (0..40)
+        .map(|s| scenes::withdraw(3000 + s, 2 + (s as usize % 2)))
+        .collect();
+    let pass: Vec<Scene> = (0..40).map(|s| scenes::pass_by(4000 + s)).collect();
+    let rest: Vec<Scene> = (0..40).map(|s| scenes::rest(5000 + s)).collect();
+    let [e1, i1] = measure("whole protocol, one object", &one);
+    let [e2, i2] = measure("whole protocol, 3-5 objects", &clutter);
+    let [_, i3] = measure("withdraw among 3-4 objects", &withdraw);
+    let [_, i4] = measure("pass-by, 3 objects", &pass);
+    let [_, i5] = measure("resting hand near 3 objects", &rest);
+    let f = |s: &[Scene]| failures(s, VisionTargetRule::Intent);
+    assert!(i1.grasped >= e1.grasped, "one object: {:#?}", f(&one));
+    assert!(i2.grasped > e2.grasped, "clutter: {:#?}", f(&clutter));
+    assert_eq!(i1.wrong + i2.wrong, 0, "{:#?}", [f(&one), f(&clutter)]);
+    assert_eq!(i3.unwanted, 0, "withdraw: {:#?}", f(&withdraw));
+    assert_eq!(i4.unwanted, 0, "pass-by: {:#?}", f(&pass));
+    assert_eq!(i5.unwanted, 0, "rest: {:#?}", f(&rest));
+}
+
+#[test]
+#[ignore]
+fn print_failures() {
+    let clutter: Vec<Scene> = (0..60)
+        .map(|s| scenes::protocol(2000 + s, 2 + (s as usize % 3), true))
+        .filter(|s| !scenes::approached_nearest_at_start(s))
+        .collect();
+    for r in [VisionTargetRule::Eq14, VisionTargetRule::Intent] {
+        for f in failures(&clutter, r) {
+            eprintln!("{r:?} {f}");
+        }
+    }
+}

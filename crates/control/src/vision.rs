@@ -1142,4 +1142,392 @@ mod tests {
         assert_eq!(from_core.tau, TauModel::Fixed { tau_mm: 400.0 });
         assert_eq!(from_core.gate, ControlGate::Z);
     }
+
+    /// Target rule `intent`: a rig driven by detections.
+    mod intent_rule {
+        use super::*;
+        use crate::intent::IntentReason;
+        use exograsp_core::{Cluster, Plane, PlaneFit, StageTimes};
+
+        /// The table's normal seen by a camera pitched 45° down (pointing to the camera side).
+        const UP: [f64; 3] = [
+            0.0,
+            -std::f64::consts::FRAC_1_SQRT_2,
+            -std::f64::consts::FRAC_1_SQRT_2,
+        ];
+
+        fn det(objects: &[[f64; 3]], normal: Option<[f64; 3]>) -> Detection {
+            // Ids in reverse order of the input, so they differ from the tracks' order.
+            let n = objects.len() as u32;
+            let clusters: Vec<Cluster> = objects
+                .iter()
+                .enumerate()
+                .map(|(k, c)| Cluster {
+                    id: n - 1 - k as u32,
+                    points: 400,
+                    centroid_mm: *c,
+                    axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                    eigenvalues_mm2: [300.0, 200.0, 100.0],
+                    extent_mm: [100.0, 70.0, 60.0],
+                    bbox_px: [0, 0, 1, 1],
+                })
+                .collect();
+            let target = exograsp_core::target::select_target(
+                &clusters,
+                &exograsp_core::config::TargetConfig::default(),
+            );
+            let status = match (normal.is_some(), target.is_some()) {
+                (false, _) => Status::NoPlane,
+                (true, true) => Status::Ok,
+                (true, false) => Status::NoObjects,
+            };
+            Detection {
+                status,
+                reason: None,
+                points: 10_000,
+                plane: normal.map(|normal| PlaneFit {
+                    plane: Plane {
+                        normal,
+                        d_mm: 300.0,
+                    },
+                    inliers: 10_000,
+                    iterations: 10,
+                }),
+                clusters: if normal.is_some() { clusters } else { vec![] },
+                edges: vec![],
+                target,
+                control_state: 90,
+                timing_ms: StageTimes::default(),
+            }
+        }
+
+        fn blind() -> Detection {
+            Detection {
+                status: Status::InvalidFrame,
+                ..det(&[], None)
+            }
+        }
+
+        struct R {
+            mode: VisionMode,
+            cycle: GraspCycle,
+            events: Vec<crate::event::Event>,
+            t: f64,
+        }
+
+        impl R {
+            fn new() -> Self {
+                Self {
+                    mode: VisionMode::new(VisionConfig {
+                        target_rule: VisionTargetRule::Intent,
+                        tau: TauModel::Fixed { tau_mm: 400.0 },
+                        ..VisionConfig::default()
+                    }),
+                    cycle: GraspCycle::new(0.0),
+                    events: Vec::new(),
+                    t: 0.0,
+                }
+            }
+            /// One frame at 10 fps, then ticks to the next frame.
+            fn frame(&mut self, d: &Detection) -> Phase {
+                let mut ctx = StepCtx {
+                    now_s: self.t,
+                    frame: Some((self.t * 10.0).round() as u64),
+                    events: &mut self.events,
+                };
+                self.mode.on_detection(d, true, &mut self.cycle, &mut ctx);
+                for k in 1..10 {
+                    let mut ctx = StepCtx {
+                        now_s: self.t + 0.01 * k as f64,
+                        frame: None,
+                        events: &mut self.events,
+                    };
+                    self.mode.tick(true, &mut self.cycle, &mut ctx);
+                }
+                self.t += 0.1;
+                self.cycle.phase()
+            }
+            fn objects(&mut self, o: &[[f64; 3]]) -> Phase {
+                self.frame(&det(o, Some(UP)))
+            }
+            fn reasons(&self) -> Vec<(Phase, Reason)> {
+                self.events
+                    .iter()
+                    .filter_map(|e| match &e.kind {
+                        crate::event::EventKind::Mode { to, reason, .. } => {
+                            Some((*to, reason.clone()))
+                        }
+                        _ => None,
+                    })
+                    .collect()
+            }
+            /// The end of a grasp as the cycle would do it.
+            fn finish_grasp(&mut self) {
+                let mut ctx = StepCtx {
+                    now_s: self.t,
+                    frame: None,
+                    events: &mut self.events,
+                };
+                self.cycle
+                    .transition(Phase::Holding, Reason::CloseTimeout, &mut ctx);
+                self.cycle
+                    .transition(Phase::Releasing, Reason::ReleaseButton, &mut ctx);
+                self.cycle.transition(Phase::Idle, Reason::Opened, &mut ctx);
+            }
+        }
+
+        /// Approach along the axis at 100 mm/s from `from` down to `to`, mm.
+        fn approach(r: &mut R, from: f64, to: f64) -> Vec<Phase> {
+            let mut z = from;
+            let mut v = Vec::new();
+            while z > to {
+                v.push(r.objects(&[[5.0, -3.0, z]]));
+                z -= 10.0;
+            }
+            v
+        }
+
+        #[test]
+        fn one_object_approach_arms_and_closes_with_the_track() {
+            let mut r = R::new();
+            let phases = approach(&mut r, 700.0, 150.0);
+            let armed_at = phases.iter().position(|p| *p == Phase::Armed).unwrap();
+            // τ = 400 mm: z < 400 from frame 31 (390 mm); the third in-frame arms (frame 33,
+            // 370 mm), as eq. 14 would with one object.
+            assert_eq!(armed_at, 33, "{:?}", r.reasons());
+            let (_, lock) = &r.reasons()[0];
+            let Reason::Intent(IntentReason::Locked {
+                track_id,
+                cluster_id,
+                distance_mm,
+                range_rate_mm_per_s,
+                bearing_deg,
+                ..
+            }) = lock
+            else {
+                panic!("{lock:?}")
+            };
+            assert_eq!(*cluster_id, Some(0));
+            assert!(*distance_mm < 400.0 && *range_rate_mm_per_s < -80.0 && *bearing_deg < 1.0);
+            let tgt = r.mode.target().unwrap();
+            assert_eq!((tgt.track_id, tgt.locked), (Some(*track_id), true));
+            // The hand at the object: hidden (blind frames) — no cancel, the close comes 3 s
+            // after the lock.
+            while r.cycle.phase() == Phase::Armed {
+                r.frame(&blind());
+                assert!(r.t < 10.0);
+            }
+            let (to, why) = r.reasons()[1].clone();
+            assert_eq!(to, Phase::Closing);
+            assert!(
+                matches!(why, Reason::Intent(IntentReason::DelayElapsed { delay_s, track_id: t, .. })
+                    if delay_s == 3.0 && t == *track_id),
+                "{why:?}"
+            );
+            let closing = r.cycle.state().since_s;
+            let armed = r.events[0].time_s;
+            assert!((closing - armed - 3.0).abs() < 1e-9, "{armed} {closing}");
+            // Closing, then the object out of sight for long: nothing cancels or releases.
+            for _ in 0..30 {
+                assert_eq!(r.frame(&det(&[], None)), Phase::Closing);
+            }
+            assert_eq!(r.mode.target().unwrap().track_id, Some(*track_id));
+        }
+
+        #[test]
+        fn the_approached_object_wins_over_a_nearer_one() {
+            let mut r = R::new();
+            // A sits nearer the camera but to the side; B is straight ahead: the camera moves
+            // towards B, so every centroid comes 12 mm nearer per frame, with tremor.
+            let mut k = 0;
+            while r.cycle.phase() != Phase::Closing {
+                let s = 12.0 * k as f64;
+                let tremor = 3.0 * (k as f64 * 2.1).sin();
+                let a = [150.0 + tremor, 80.0, 470.0 - s];
+                let b = [tremor, 2.0, 700.0 - s];
+                let o: Vec<[f64; 3]> = if a[2] > 250.0 { vec![a, b] } else { vec![b] };
+                r.objects(&o);
+                // eq. 14 would take A all along (‖A‖ < ‖B‖ until late).
+                k += 1;
+                assert!(k < 80, "{:?}", r.reasons());
+            }
+            let tgt = r.mode.target().unwrap();
+            assert!(tgt.centroid_mm[0].abs() < 10.0, "locked on B: {tgt:?}");
+            assert_eq!(
+                r.reasons().len(),
+                2,
+                "one lock, one close: {:?}",
+                r.reasons()
+            );
+        }
+
+        #[test]
+        fn withdraw_cancels_and_never_closes() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 300.0);
+            assert_eq!(r.cycle.phase(), Phase::Armed);
+            for _ in 0..3 {
+                r.objects(&[[5.0, -3.0, 300.0]]);
+            }
+            let mut z: f64 = 300.0;
+            for _ in 0..30 {
+                z += 20.0;
+                assert_ne!(r.objects(&[[5.0, -3.0, z]]), Phase::Closing);
+            }
+            let (to, why) = r.reasons()[1].clone();
+            assert_eq!(to, Phase::Idle);
+            assert!(
+                matches!(why, Reason::Intent(IntentReason::Withdrawn { range_rate_mm_per_s, distance_mm, .. })
+                    if range_rate_mm_per_s > 40.0 && distance_mm < 400.0),
+                "{why:?}"
+            );
+        }
+
+        #[test]
+        fn stopping_short_waits_and_then_withdrawing_cancels() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 280.0);
+            // 5 s still at 280 mm (beyond the commit range): armed, not closing.
+            for _ in 0..50 {
+                assert_eq!(r.objects(&[[5.0, -3.0, 280.0]]), Phase::Armed);
+            }
+            // Going on to the object commits.
+            let mut z: f64 = 280.0;
+            while r.cycle.phase() == Phase::Armed {
+                z -= 15.0;
+                r.objects(&[[5.0, -3.0, z]]);
+                assert!(z > 150.0, "{:?}", r.reasons());
+            }
+            assert_eq!(r.cycle.phase(), Phase::Closing);
+        }
+
+        #[test]
+        fn pass_by_cancels_and_never_closes() {
+            let mut r = R::new();
+            // The hand sweeps sideways at 250 mm/s, 300 mm from a row of objects 250 mm apart.
+            let mut x: f64 = -500.0;
+            while x < 800.0 {
+                let o: Vec<[f64; 3]> = [-250.0, 0.0, 250.0]
+                    .iter()
+                    .map(|p| [p - x, 20.0, 300.0])
+                    .filter(|c| (c[0] / c[2]).abs() < 0.62)
+                    .collect();
+                assert_ne!(r.objects(&o), Phase::Closing, "{:?}", r.reasons());
+                x += 25.0;
+            }
+            for (to, why) in r.reasons() {
+                if to == Phase::Idle {
+                    assert!(
+                        matches!(
+                            why,
+                            Reason::Intent(
+                                IntentReason::PassedBy { .. } | IntentReason::Withdrawn { .. }
+                            )
+                        ),
+                        "{why:?}"
+                    );
+                }
+            }
+        }
+
+        #[test]
+        fn no_new_lock_while_palm_down_or_holding_until_the_hand_moves_away() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 200.0);
+            while r.cycle.phase() == Phase::Armed {
+                r.frame(&blind());
+            }
+            assert_eq!(r.cycle.phase(), Phase::Closing);
+            // Palm-down: no plane, then the table seen upside down, with something within τ.
+            for _ in 0..20 {
+                assert_ne!(r.frame(&det(&[[0.0, 20.0, 250.0]], None)), Phase::Armed);
+            }
+            r.finish_grasp();
+            let flipped = UP.map(|v| -v);
+            for _ in 0..20 {
+                assert_eq!(
+                    r.frame(&det(&[[0.0, 20.0, 250.0]], Some(flipped))),
+                    Phase::Idle
+                );
+            }
+            // Upright again, the object still at the hand (fixed in the camera frame).
+            for _ in 0..20 {
+                assert_eq!(r.objects(&[[0.0, 10.0, 200.0]]), Phase::Idle);
+            }
+            assert!(r.mode.locked_out());
+            // The hand moves away: the lockout clears; a new approach locks again.
+            let mut z = 200.0;
+            while r.mode.locked_out() {
+                z += 40.0;
+                r.objects(&[[0.0, 10.0, z]]);
+                assert!(z < 800.0);
+            }
+            assert!(z > 400.0, "cleared at {z} mm");
+            let again = approach(&mut r, z, 250.0);
+            assert!(again.contains(&Phase::Armed));
+        }
+
+        #[test]
+        fn eq14_reports_the_track_of_its_target() {
+            let mut mode = VisionMode::new(VisionConfig::default());
+            let mut cycle = GraspCycle::new(0.0);
+            let mut events = Vec::new();
+            let mut ids = Vec::new();
+            for k in 0..5 {
+                let z = 600.0 - 10.0 * k as f64;
+                let d = det(&[[200.0, 0.0, z], [0.0, 0.0, z + 100.0]], Some(UP));
+                let mut ctx = StepCtx {
+                    now_s: k as f64 * 0.1,
+                    frame: Some(k),
+                    events: &mut events,
+                };
+                mode.on_detection(&d, true, &mut cycle, &mut ctx);
+                let t = mode.target().unwrap();
+                assert_eq!(t.cluster_id, Some(1), "eq. 14: the nearest, listed first");
+                assert_eq!(t.distance_mm, z);
+                assert!(!t.locked);
+                ids.push(t.track_id.unwrap());
+            }
+            assert!(ids.iter().all(|&i| i == ids[0]));
+        }
+
+        #[test]
+        fn reasons_serialise_and_the_rule_is_configurable() {
+            let why = Reason::Intent(IntentReason::Withdrawn {
+                track_id: 3,
+                cluster_id: Some(1),
+                distance_mm: 310.0,
+                range_rate_mm_per_s: 95.0,
+                withdraw_mm_per_s: 40.0,
+            });
+            let json = serde_json::to_string(&why).unwrap();
+            assert!(
+                json.contains("\"code\":\"intent\"") && json.contains("\"why\":\"withdrawn\""),
+                "{json}"
+            );
+            assert_eq!(serde_json::from_str::<Reason>(&json).unwrap(), why);
+            let cfg: VisionConfig = toml::from_str(
+                "target_rule = \"intent\"\n[intent]\nmax_bearing_deg = 20.0\n[tracker]\ngate_mm = 50.0\n",
+            )
+            .unwrap();
+            assert_eq!(cfg.target_rule, VisionTargetRule::Intent);
+            assert_eq!(cfg.intent.max_bearing_deg, 20.0);
+            assert_eq!(cfg.tracker.gate_mm, 50.0);
+            assert!(cfg.validate("vision").is_ok());
+            let eq14: VisionConfig = toml::from_str("target_rule = \"eq14\"\n").unwrap();
+            assert_eq!(eq14, VisionConfig::default());
+            assert!(toml::from_str::<VisionConfig>("target_rule = \"nearest\"\n").is_err());
+            for (key, bad) in [
+                ("window_s", "0.0"),
+                ("switch_ratio", "0.5"),
+                ("max_bearing_deg", "91.0"),
+                ("commit_range_mm", "-1.0"),
+            ] {
+                let c: VisionConfig =
+                    toml::from_str(&format!("[intent]\n{key} = {bad}\n")).unwrap();
+                let e = c.validate("vision").unwrap_err().to_string();
+                assert!(e.contains(&format!("vision.intent.{key}")), "{e}");
+            }
+        }
+    }
 }

@@ -615,3 +615,40 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn intent_rule_locks_closes_and_exposes_the_target() {
+    let mut cfg = ControllerConfig::default();
+    cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
+    cfg.vision.target_rule = exograsp_control::vision::VisionTargetRule::Intent;
+    let mut r = Rig::new(cfg);
+    r.arm();
+    // Approach from 700 mm at 100 mm/s on to the object (150 mm), then hidden by the hand.
+    let mut z = 700.0;
+    let mut locked = None;
+    while r.phase() != Phase::Closing {
+        z -= 100.0 * DT;
+        r.z_mm = (z > 150.0).then_some(z);
+        let out = r.step();
+        if out.state.mode.phase == Phase::Armed {
+            let t = out.state.target.expect("a locked target in the state");
+            assert!(t.locked);
+            assert!(t.cluster_id == Some(0) || z <= 150.0, "{t:?} at {z}");
+            assert!(
+                (t.centroid_mm[2] - z).abs() < 20.0 || z <= 150.0,
+                "{t:?} at {z}"
+            );
+            locked.get_or_insert(t.track_id);
+        }
+        assert!(r.t < 20.0, "never closed: {:?}", r.mode_transitions());
+    }
+    let m = r.mode_transitions();
+    assert!(matches!(&m[0].3, Reason::Intent(_)), "{m:?}");
+    assert!((m[1].0 - m[0].0 - 3.0).abs() < DT + 1e-9, "{m:?}");
+    let locked = locked.expect("armed").expect("tracked");
+    let out = r.run(1.0);
+    assert_eq!(out.state.target.unwrap().track_id, Some(locked));
+    // The state serialises with the target.
+    let json = serde_json::to_string(&out.state).unwrap();
+    assert!(json.contains("\"target\":{\"track_id\":"), "{json}");
+}

@@ -4,6 +4,7 @@
 mod scenes;
 
 use exograsp_control::vision::VisionTargetRule;
+use proptest::prelude::*;
 use scenes::{config, run, Outcome, Scene};
 
 #[derive(Debug, Default, Clone, Copy)]
@@ -116,6 +117,45 @@ fn print_failures() {
     for r in [VisionTargetRule::Eq14, VisionTargetRule::Intent] {
         for f in failures(&clutter, r) {
             eprintln!("{r:?} {f}");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    /// The whole protocol in clutter (cluster ids shuffled every frame, 3 % missed detections)
+    /// with dropped frames, and the approached object merged with a distractor or split in two
+    /// for a while: the locked track never changes between the lock and the end of the grasp,
+    /// the glove closes at most once and only on the approached object — and without merges
+    /// or splits it does close on it.
+    #[test]
+    fn the_locked_object_never_switches(
+        seed in 0u64..100_000,
+        n in 2usize..=4,
+        drops in proptest::collection::vec(0usize..260, 0..8),
+        merge in (0usize..200, 0usize..12, 1usize..=4),
+        split in (0usize..200, 0usize..12),
+    ) {
+        let mut s = scenes::protocol(seed, n, true);
+        for d in drops {
+            s.frames[d].deliver = false;
+        }
+        let partner = merge.2.min(n);
+        for k in merge.0..merge.0 + merge.1 {
+            s.frames[k].merge = Some((0, partner));
+        }
+        for k in split.0..split.0 + split.1 {
+            s.frames[k].split = Some(0);
+        }
+        let o = run(&s.objects, &s.frames, &config(VisionTargetRule::Intent), seed, 0.03);
+        let why = scenes::transitions(&o);
+        prop_assert_eq!(o.lock_switches, 0, "{:?}", why);
+        prop_assert!(o.closes.len() <= 1, "{:?}", why);
+        if let Some(c) = o.closes.first() {
+            prop_assert_eq!(*c, Some(0), "{:?}", why);
+        }
+        if merge.1 == 0 && split.1 == 0 {
+            prop_assert_eq!(&o.closes, &vec![Some(0)], "{:?}", why);
         }
     }
 }

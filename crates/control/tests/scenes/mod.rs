@@ -127,6 +127,10 @@ pub struct FrameSpec {
     pub extra: Extra,
     /// Deliver the frame (false = dropped upstream).
     pub deliver: bool,
+    /// These two objects form one cluster (at their point-weighted mean), if both are seen.
+    pub merge: Option<(usize, usize)>,
+    /// This object is seen as two clusters, 25 mm either side of its centroid.
+    pub split: Option<usize>,
 }
 
 /// Builds the frame's detection; returns it with the camera-frame centroid of every object
@@ -156,6 +160,33 @@ pub fn detect(
             if in_fov && rng.unit() >= miss_p {
                 items.push((Some(i), *c, o.size_mm));
             }
+        }
+    }
+    if let Some((a, b)) = f.merge {
+        let ia = items.iter().position(|x| x.0 == Some(a));
+        let ib = items.iter().position(|x| x.0 == Some(b));
+        if let (Some(ia), Some(ib)) = (ia, ib) {
+            let (ca, cb) = (items[ia].1, items[ib].1);
+            // The merged cluster reports the older object (for scoring, nearest wins later).
+            items[ia].1 = [
+                0.5 * (ca[0] + cb[0]),
+                0.5 * (ca[1] + cb[1]),
+                0.5 * (ca[2] + cb[2]),
+            ];
+            items[ia].2 = [
+                items[ia].2[0] + items[ib].2[0],
+                items[ia].2[1],
+                items[ia].2[2],
+            ];
+            items.remove(ib);
+        }
+    }
+    if let Some(a) = f.split {
+        if let Some(ia) = items.iter().position(|x| x.0 == Some(a)) {
+            let c = items[ia].1;
+            let size = items[ia].2;
+            items[ia].1 = [c[0] - 25.0, c[1], c[2]];
+            items.push((None, [c[0] + 25.0, c[1], c[2]], size));
         }
     }
     if let Extra::Fixed(c) = f.extra {
@@ -242,6 +273,8 @@ pub struct Outcome {
     pub events: Vec<Event>,
     /// Time of the first close.
     pub first_close_s: Option<f64>,
+    /// Frames in which the locked track id differed from the one locked at arming.
+    pub lock_switches: usize,
 }
 
 /// Runs the vision mode (with the grasp cycle of the paper's protocol, no glove feedback) over
@@ -262,6 +295,7 @@ pub fn run(
     let mut last_target: Option<[f64; 3]> = None;
     let mut last_cams: Vec<[f64; 3]> = Vec::new();
     let mut frame_no = 0u64;
+    let mut cur_lock: Option<Option<u64>> = None;
     for (k, f) in frames.iter().enumerate() {
         let n_before = events.len();
         if f.deliver {
@@ -277,6 +311,14 @@ pub fn run(
             cycle.update(&cycle_cfg, &Feedback::default(), &mut ctx);
             if let Some(t) = mode.target() {
                 last_target = Some(t.centroid_mm);
+            }
+            match mode.target().filter(|t| t.locked) {
+                Some(t) => match cur_lock {
+                    None => cur_lock = Some(t.track_id),
+                    Some(id) if id != t.track_id => out.lock_switches += 1,
+                    Some(_) => {}
+                },
+                None => cur_lock = None,
             }
         }
         // Ticks until the next frame.
@@ -439,6 +481,8 @@ fn upright(time_s: f64, position_mm: [f64; 3], look_mm: [f64; 3]) -> FrameSpec {
         },
         extra: Extra::None,
         deliver: true,
+        merge: None,
+        split: None,
     }
 }
 
@@ -509,6 +553,8 @@ pub fn protocol(seed: u64, n: usize, nearer_first: bool) -> Scene {
             },
             extra,
             deliver: true,
+            merge: None,
+            split: None,
         });
         t += 0.1;
     }

@@ -62,8 +62,9 @@ pub struct IntentConfig {
     pub commit_range_mm: f64,
     /// Commit: closing speed that counts as still approaching, mm/s (≥ 0). Default 20 mm/s.
     pub commit_closing_mm_per_s: f64,
-    /// Pass-by: a locked object whose bearing exceeds this counts against a pending grasp,
-    /// degrees (0..=90). Default 35°.
+    /// Pass-by: a locked object whose bearing exceeds this counts against a pending grasp
+    /// (unless the hand is closing in on it faster than `commit_closing_mm_per_s`), degrees
+    /// (0..=90). Default 35°.
     pub pass_by_bearing_deg: f64,
     /// Pass-by: a locked object whose ray has turned by more than this since the lock counts
     /// against a pending grasp, degrees (0..=180). Default 20°.

@@ -45,7 +45,8 @@
 //! * Armed → Idle (cancel) when `cancel_frames` of the window are *out* for the locked track:
 //!   **withdraw** (range rate > `intent.withdraw_mm_per_s`), **pass-by** (bearing >
 //!   `intent.pass_by_bearing_deg`, or its ray turned by > `intent.pass_by_sweep_deg` since the
-//!   lock), moved away (≥ τ + `hysteresis_mm`), or **lost** in a valid frame beyond
+//!   lock, while the hand is not closing in faster than `intent.commit_closing_mm_per_s`: near
+//!   the object an approach turns the ray too), moved away (≥ τ + `hysteresis_mm`), or **lost** in a valid frame beyond
 //!   `intent.contact_range_mm`. Within the contact range, and in frames with too few valid
 //!   points, nothing counts against the lock (the hand hides the object, or it is inside the
 //!   camera's minimum range). `motor_state` false and the release triggers cancel as with eq14.
@@ -424,10 +425,7 @@ impl VisionMode {
 
     /// The gated distance (z_o or ‖c‖₂) of a centroid, mm.
     fn gated(&self, c: [f64; 3]) -> f64 {
-        match self.cfg.gate {
-            ControlGate::Z => c[2],
-            ControlGate::Norm => crate::track::norm(c),
-        }
+        gated_distance(self.cfg.gate, c)
     }
 
     /// Takes in a new frame at `now_s`: updates the tracker and the intent rule and keeps the
@@ -441,12 +439,20 @@ impl VisionMode {
         self.frame_status = det.status;
         self.frame_normal = det.plane.map(|p| p.plane.normal);
         self.frame_time_s = now_s;
-        if let Some(l) = self.lock.as_mut() {
-            if let Some(t) = self.tracker.track(l.track_id) {
-                l.centroid_mm = t.centroid_mm;
-                l.cluster_id = t.cluster_id;
-            } else {
-                l.cluster_id = None;
+        // The locked (or held) track's last seen centroid, for the log; a track that ended
+        // (hidden for longer than the tracker coasts) keeps its id and last seen centroid.
+        let gate = self.cfg.gate;
+        for l in [self.lock.as_mut(), self.held.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            match self.tracker.track(l.track_id).filter(|t| t.visible()) {
+                Some(t) => {
+                    l.centroid_mm = t.centroid_mm;
+                    l.cluster_id = t.cluster_id;
+                    l.last_distance_mm = gated_distance(gate, t.centroid_mm);
+                }
+                None => l.cluster_id = None,
             }
         }
     }
@@ -568,7 +574,9 @@ impl VisionMode {
                 range_rate_mm_per_s: e.range_rate_mm_per_s,
                 withdraw_mm_per_s: ic.withdraw_mm_per_s,
             })
-        } else if e.bearing_deg > ic.pass_by_bearing_deg || sweep_deg > ic.pass_by_sweep_deg {
+        } else if (e.bearing_deg > ic.pass_by_bearing_deg || sweep_deg > ic.pass_by_sweep_deg)
+            && e.range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+        {
             Some(IntentReason::PassedBy {
                 track_id: e.track_id,
                 cluster_id: e.cluster_id,
@@ -805,6 +813,14 @@ impl VisionMode {
             cycle.transition(Phase::Closing, reason, ctx);
         }
         self.sync_phase(cycle);
+    }
+}
+
+/// The distance eq. 15 gates on: z_o, or ‖c‖₂ (Algorithm 1), mm.
+fn gated_distance(gate: ControlGate, c: [f64; 3]) -> f64 {
+    match gate {
+        ControlGate::Z => c[2],
+        ControlGate::Norm => crate::track::norm(c),
     }
 }
 
@@ -1327,6 +1343,15 @@ mod tests {
             let closing = r.cycle.state().since_s;
             let armed = r.events[0].time_s;
             assert!((closing - armed - 3.0).abs() < 1e-9, "{armed} {closing}");
+            // While closing, the held target keeps its track id and its last seen centroid.
+            let held = r.mode.target().unwrap();
+            assert_eq!((held.track_id, held.locked), (Some(*track_id), true));
+            assert_eq!(held.cluster_id, None);
+            assert!(
+                held.centroid_mm[2] >= 150.0 && held.centroid_mm[2] < 200.0,
+                "{held:?}"
+            );
+            assert_eq!(held.distance_mm, held.centroid_mm[2]);
             // Closing, then the object out of sight for long: nothing cancels or releases.
             for _ in 0..30 {
                 assert_eq!(r.frame(&det(&[], None)), Phase::Closing);

@@ -88,6 +88,12 @@ fn intent_is_at_least_as_good_as_eq14_and_better_in_clutter() {
         .map(|s| scenes::protocol(2000 + s, 2 + (s as usize % 3), true))
         .filter(|s| !scenes::approached_nearest_at_start(s))
         .collect();
+    let dense: Vec<Scene> = (0..60)
+        .map(|s| {
+            scenes::protocol_spaced(6000 + s, 2 + (s as usize % 3), true, 100.0, (80.0, 130.0))
+        })
+        .filter(|s| !scenes::approached_nearest_at_start(s))
+        .collect();
     let withdraw: Vec<Scene> = (0..40)
         .map(|s| scenes::withdraw(3000 + s, 2 + (s as usize % 2)))
         .collect();
@@ -95,13 +101,20 @@ fn intent_is_at_least_as_good_as_eq14_and_better_in_clutter() {
     let rest: Vec<Scene> = (0..40).map(|s| scenes::rest(5000 + s)).collect();
     let [e1, i1] = measure("whole protocol, one object", &one);
     let [e2, i2] = measure("whole protocol, 3-5 objects", &clutter);
+    let [e6, i6] = measure("whole protocol, 3-5 objects, dense", &dense);
     let [_, i3] = measure("withdraw among 3-4 objects", &withdraw);
     let [_, i4] = measure("pass-by, 3 objects", &pass);
     let [_, i5] = measure("resting hand near 3 objects", &rest);
     let f = |s: &[Scene]| failures(s, VisionTargetRule::Intent);
     assert!(i1.grasped >= e1.grasped, "one object: {:#?}", f(&one));
     assert!(i2.grasped > e2.grasped, "clutter: {:#?}", f(&clutter));
-    assert_eq!(i1.wrong + i2.wrong, 0, "{:#?}", [f(&one), f(&clutter)]);
+    assert!(i6.grasped > e6.grasped, "dense clutter: {:#?}", f(&dense));
+    assert_eq!(
+        i1.wrong + i2.wrong + i6.wrong,
+        0,
+        "{:#?}",
+        [f(&one), f(&clutter), f(&dense)]
+    );
     assert_eq!(i3.unwanted, 0, "withdraw: {:#?}", f(&withdraw));
     assert_eq!(i4.unwanted, 0, "pass-by: {:#?}", f(&pass));
     assert_eq!(i5.unwanted, 0, "rest: {:#?}", f(&rest));
@@ -111,10 +124,12 @@ fn intent_is_at_least_as_good_as_eq14_and_better_in_clutter() {
 #[ignore]
 fn print_failures() {
     let clutter: Vec<Scene> = (0..60)
-        .map(|s| scenes::protocol(2000 + s, 2 + (s as usize % 3), true))
+        .map(|s| {
+            scenes::protocol_spaced(6000 + s, 2 + (s as usize % 3), true, 100.0, (80.0, 130.0))
+        })
         .filter(|s| !scenes::approached_nearest_at_start(s))
         .collect();
-    for r in [VisionTargetRule::Eq14, VisionTargetRule::Intent] {
+    for r in [VisionTargetRule::Intent] {
         for f in failures(&clutter, r) {
             eprintln!("{r:?} {f}");
         }

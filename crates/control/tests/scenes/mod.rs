@@ -312,6 +312,26 @@ pub fn run(
             if let Some(t) = mode.target() {
                 last_target = Some(t.centroid_mm);
             }
+            if std::env::var_os("SCENE_DEBUG").is_some() {
+                let t = mode.target();
+                let e = t
+                    .and_then(|t| t.track_id)
+                    .and_then(|id| mode.intent().evidence_of(id).copied());
+                eprintln!(
+                    "{:.1} {:?} {:?} n={} obj0={:?} target={:?} evidence={:?}",
+                    f.time_s,
+                    cycle.phase(),
+                    det.status,
+                    det.clusters.len(),
+                    last_cams[0].map(|v| v.round()),
+                    t.map(|t| (t.track_id, t.cluster_id, t.centroid_mm.map(|v| v.round()))),
+                    e.map(|e| (
+                        e.visible,
+                        e.bearing_deg.round(),
+                        e.range_rate_mm_per_s.round()
+                    ))
+                );
+            }
             match mode.target().filter(|t| t.locked) {
                 Some(t) => match cur_lock {
                     None => cur_lock = Some(t.track_id),
@@ -408,6 +428,18 @@ fn object(rng: &mut Rng, x: f64, y: f64) -> Object {
 /// azimuth `az`; if `nearer_first`, one is placed between the camera and the target so that it
 /// is nearer the camera than the target at the start.
 fn distractors(rng: &mut Rng, n: usize, az: f64, nearer_first: bool) -> Vec<[f64; 2]> {
+    spaced(rng, n, az, nearer_first, 120.0, (110.0, 200.0))
+}
+
+/// [`distractors`] with a minimum spacing and the lateral offset range of the nearer one, mm.
+fn spaced(
+    rng: &mut Rng,
+    n: usize,
+    az: f64,
+    nearer_first: bool,
+    spacing_mm: f64,
+    lateral_mm: (f64, f64),
+) -> Vec<[f64; 2]> {
     let mut pos: Vec<[f64; 2]> = vec![[0.0, 0.0]];
     let (ca, sa) = (az.cos(), az.sin());
     let mut tries = 0;
@@ -417,7 +449,7 @@ fn distractors(rng: &mut Rng, n: usize, az: f64, nearer_first: bool) -> Vec<[f64
             // Towards the camera (negative along) and to one side.
             (
                 -rng.range(130.0, 250.0),
-                rng.range(110.0, 200.0) * if rng.unit() < 0.5 { -1.0 } else { 1.0 },
+                rng.range(lateral_mm.0, lateral_mm.1) * if rng.unit() < 0.5 { -1.0 } else { 1.0 },
             )
         } else {
             (rng.range(-250.0, 250.0), rng.range(-300.0, 300.0))
@@ -425,7 +457,7 @@ fn distractors(rng: &mut Rng, n: usize, az: f64, nearer_first: bool) -> Vec<[f64
         let p = [along * ca - across * sa, along * sa + across * ca];
         if pos
             .iter()
-            .all(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() > 120.0)
+            .all(|q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() > spacing_mm)
         {
             pos.push(p);
         }
@@ -502,11 +534,23 @@ pub struct Scene {
 /// from 700–900 mm to contact (~120 mm), hold 3 s, lift and pronate, hold 3 s palm-down (with a
 /// spurious cluster in view), turn back and move away. 10 fps.
 pub fn protocol(seed: u64, n: usize, nearer_first: bool) -> Scene {
+    protocol_spaced(seed, n, nearer_first, 120.0, (110.0, 200.0))
+}
+
+/// [`protocol`] with objects at least `spacing_mm` apart and the nearer distractor
+/// `lateral_mm` to the side of the approach line (dense clutter: 100 mm, 80–130 mm).
+pub fn protocol_spaced(
+    seed: u64,
+    n: usize,
+    nearer_first: bool,
+    spacing_mm: f64,
+    lateral_mm: (f64, f64),
+) -> Scene {
     let mut rng = Rng::new(seed);
     let az = rng.range(0.0, std::f64::consts::TAU);
     let target = object(&mut rng, 0.0, 0.0);
     let mut objects = vec![target];
-    for p in distractors(&mut rng, n, az, nearer_first) {
+    for p in spaced(&mut rng, n, az, nearer_first, spacing_mm, lateral_mm) {
         objects.push(object(&mut rng, p[0], p[1]));
     }
     let d0 = rng.range(700.0, 900.0);

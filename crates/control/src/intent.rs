@@ -60,7 +60,8 @@ pub struct IntentConfig {
     /// at `commit_closing_mm_per_s`; otherwise it waits, Armed, mm (> 0). Default 230 mm (a
     /// hand at the object: camera to wrist, palm, half the object).
     pub commit_range_mm: f64,
-    /// Commit: closing speed that counts as still approaching, mm/s (≥ 0). Default 20 mm/s.
+    /// Commit: closing speed that counts as still approaching, mm/s (≥ 0). Default 50 mm/s (the
+    /// slow end of a reach that stops short does not commit).
     pub commit_closing_mm_per_s: f64,
     /// Pass-by: a locked object whose bearing exceeds this counts against a pending grasp
     /// (unless the hand is closing in on it faster than `commit_closing_mm_per_s`), degrees
@@ -90,7 +91,7 @@ impl Default for IntentConfig {
             min_approach_mm: 30.0,
             withdraw_mm_per_s: 40.0,
             commit_range_mm: 230.0,
-            commit_closing_mm_per_s: 20.0,
+            commit_closing_mm_per_s: 50.0,
             pass_by_bearing_deg: 35.0,
             pass_by_sweep_deg: 20.0,
             contact_range_mm: 200.0,

@@ -1409,7 +1409,7 @@ mod tests {
         }
 
         #[test]
-        fn stopping_short_waits_and_then_withdrawing_cancels() {
+        fn stopping_short_waits_and_going_on_commits() {
             let mut r = R::new();
             approach(&mut r, 700.0, 280.0);
             // 5 s still at 280 mm (beyond the commit range): armed, not closing.

@@ -120,15 +120,16 @@ fn intent_is_at_least_as_good_as_eq14_and_better_in_clutter() {
     assert_eq!(i5.unwanted, 0, "rest: {:#?}", f(&rest));
 }
 
+/// The intent rule's failures on held-out dense clutter and withdraw sequences, with their
+/// transitions (`-- --ignored --nocapture`; with `SCENE_DEBUG=1` every frame too).
 #[test]
 #[ignore]
 fn print_failures() {
-    let clutter: Vec<Scene> = (0..60)
-        .map(|s| {
-            scenes::protocol_spaced(6000 + s, 2 + (s as usize % 3), true, 100.0, (80.0, 130.0))
-        })
-        .filter(|s| !scenes::approached_nearest_at_start(s))
+    let mut clutter: Vec<Scene> = (0..200u64)
+        .map(|s| 902_000 + s)
+        .map(|s| scenes::protocol_spaced(s, 2 + (s as usize % 3), true, 100.0, (80.0, 130.0)))
         .collect();
+    clutter.extend((0..200u64).map(|s| scenes::withdraw(903_000 + s, 2 + (s as usize % 2))));
     for r in [VisionTargetRule::Intent] {
         for f in failures(&clutter, r) {
             eprintln!("{r:?} {f}");
@@ -173,4 +174,35 @@ proptest! {
             prop_assert_eq!(&o.closes, &vec![Some(0)], "{:?}", why);
         }
     }
+}
+
+/// The same comparison on 200 sequences per variant with seeds not used while choosing the
+/// defaults (`SEED0`, default 950000; `-- --ignored --nocapture` prints the table).
+#[test]
+#[ignore]
+fn held_out_measurement() {
+    const DEFAULT_SEED0: u64 = 950_000;
+    let seed0 = std::env::var("SEED0").ok().and_then(|s| s.parse().ok());
+    let seed0: u64 = seed0.unwrap_or(DEFAULT_SEED0);
+    let seeds = |base: u64| (0..200u64).map(move |s| seed0 + base + s);
+    let one: Vec<Scene> = seeds(0).map(|s| scenes::protocol(s, 0, false)).collect();
+    let clutter: Vec<Scene> = seeds(1000)
+        .map(|s| scenes::protocol(s, 2 + (s as usize % 3), true))
+        .filter(|s| !scenes::approached_nearest_at_start(s))
+        .collect();
+    let dense: Vec<Scene> = seeds(2000)
+        .map(|s| scenes::protocol_spaced(s, 2 + (s as usize % 3), true, 100.0, (80.0, 130.0)))
+        .filter(|s| !scenes::approached_nearest_at_start(s))
+        .collect();
+    let withdraw: Vec<Scene> = seeds(3000)
+        .map(|s| scenes::withdraw(s, 2 + (s as usize % 2)))
+        .collect();
+    let pass: Vec<Scene> = seeds(4000).map(scenes::pass_by).collect();
+    let rest: Vec<Scene> = seeds(5000).map(scenes::rest).collect();
+    measure("held out: whole protocol, 1 object", &one);
+    measure("held out: 3-5 objects", &clutter);
+    measure("held out: 3-5 objects, dense", &dense);
+    measure("held out: withdraw", &withdraw);
+    measure("held out: pass-by", &pass);
+    measure("held out: resting hand", &rest);
 }

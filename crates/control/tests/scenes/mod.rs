@@ -2,6 +2,7 @@
 //! scripted path with tremor and sway, and each frame's `Detection` built directly from the
 //! objects' centroids in the camera frame (cluster ids shuffled every frame, a few missed
 //! detections). No depth rendering: this exercises tracking, target selection and the mode.
+//! With `SCENE_DEBUG` set in the environment, [`run`] prints every frame's target.
 
 #![allow(dead_code)]
 
@@ -296,11 +297,12 @@ pub fn run(
     let mut last_cams: Vec<[f64; 3]> = Vec::new();
     let mut frame_no = 0u64;
     let mut cur_lock: Option<Option<u64>> = None;
+    let mut last_object: Option<usize> = None;
     for (k, f) in frames.iter().enumerate() {
         let n_before = events.len();
         if f.deliver {
             frame_no += 1;
-            let (det, cams, _) = detect(objects, f, &mut rng, miss_p);
+            let (det, cams, ids) = detect(objects, f, &mut rng, miss_p);
             last_cams = cams;
             let mut ctx = StepCtx {
                 now_s: f.time_s,
@@ -311,6 +313,10 @@ pub fn run(
             cycle.update(&cycle_cfg, &Feedback::default(), &mut ctx);
             if let Some(t) = mode.target() {
                 last_target = Some(t.centroid_mm);
+                // The object behind the target's cluster in this frame, if it was seen.
+                if let Some(c) = t.cluster_id {
+                    last_object = ids.iter().position(|x| *x == Some(c));
+                }
             }
             if std::env::var_os("SCENE_DEBUG").is_some() {
                 let t = mode.target();
@@ -363,15 +369,19 @@ pub fn run(
                     }
                     (Phase::Armed, Phase::Idle) => out.cancels += 1,
                     (Phase::Armed, Phase::Closing) => {
+                        // The object whose cluster was the target when last seen; failing
+                        // that, the object nearest the target's centroid.
                         let tgt = mode.target().map(|t| t.centroid_mm).or(last_target);
-                        let obj = tgt.and_then(|c| {
-                            last_cams
-                                .iter()
-                                .enumerate()
-                                .map(|(i, o)| (i, norm(sub(*o, c))))
-                                .filter(|x| x.1 < 80.0)
-                                .min_by(|a, b| a.1.total_cmp(&b.1))
-                                .map(|x| x.0)
+                        let obj = last_object.or_else(|| {
+                            tgt.and_then(|c| {
+                                last_cams
+                                    .iter()
+                                    .enumerate()
+                                    .map(|(i, o)| (i, norm(sub(*o, c))))
+                                    .filter(|x| x.1 < 80.0)
+                                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                                    .map(|x| x.0)
+                            })
                         });
                         out.closes.push(obj);
                         out.close_tracks

@@ -466,8 +466,9 @@ pub enum IntentReason {
         /// Angle between its ray now and at the lock, degrees.
         sweep_deg: f64,
     },
-    /// Armed → Idle: the locked track was not seen, beyond the contact range, in k of the last n
-    /// frames (or the track ended).
+    /// Armed → Idle: the locked track was not seen in k of the last n frames (or the track
+    /// ended), its last range being beyond the contact range, in frames with enough valid
+    /// points.
     Lost {
         /// The locked track.
         track_id: u64,

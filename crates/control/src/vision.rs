@@ -86,8 +86,11 @@ pub enum VisionTargetRule {
     /// `"intent"` (departs from the paper): the object the hand is closing on over time
     /// ([`crate::intent`]) on tracked clusters ([`crate::track`]); the lock follows the track
     /// id, a pending grasp is cancelled on withdraw, pass-by or loss beyond the contact range,
-    /// and the post-grasp lockout holds until the table is seen again upright with no object
-    /// within τ + hysteresis near the optical axis.
+    /// the close starts after the delay only once the hand is at the object or still closing on
+    /// it, and the post-grasp lockout holds until the table is seen again upright with no object
+    /// within τ + hysteresis near the optical axis (see the module documentation). A still hand
+    /// never arms (`intent.min_approach_mm`); a hand that stops short of the commit range waits,
+    /// Armed (set `intent.commit_range_mm` high to close after the delay wherever the hand is).
     #[serde(rename = "intent")]
     Intent,
 }
@@ -369,6 +372,8 @@ impl VisionMode {
         self.last_centroid = None;
         self.jump_run = 0;
         self.candidate = None;
+        // Not armed: the cycle has cancelled a pending grasp, so no lock remains.
+        self.lock = None;
     }
 
     /// The cluster tracker (updated by [`VisionMode::observe`]).
@@ -383,7 +388,8 @@ impl VisionMode {
     }
 
     /// The current target: with `eq14`, the last frame's eq. 14 target; with `intent`, the
-    /// locked track from arming until the end of the grasp, else the selected candidate.
+    /// locked track from arming until the end of the grasp (as of the last
+    /// [`VisionMode::decide`] or [`VisionMode::tick`]), else the selected candidate.
     pub fn target(&self) -> Option<TargetIdentity> {
         match self.cfg.target_rule {
             VisionTargetRule::Eq14 => self.frame_obs.map(|o| TargetIdentity {

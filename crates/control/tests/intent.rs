@@ -41,7 +41,7 @@ fn measure(name: &str, scenes: &[Scene]) -> [Tally; 2] {
         .enumerate()
     {
         for (i, s) in scenes.iter().enumerate() {
-            let o = run(&s.objects, &s.frames, &config(rule), i as u64, 0.03);
+            let o = run(&s.objects, &s.frames, &config(rule), i as u64, miss_p());
             score(s, &o, &mut out[k]);
         }
     }
@@ -62,10 +62,19 @@ fn measure(name: &str, scenes: &[Scene]) -> [Tally; 2] {
     out
 }
 
+/// Probability that an object in view is missed in a frame: 3 %, or `SCENE_MISS`.
+fn miss_p() -> f64 {
+    std::env::var("SCENE_MISS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|p| (0.0..1.0).contains(p))
+        .unwrap_or(0.03)
+}
+
 fn failures(scenes: &[Scene], rule: VisionTargetRule) -> Vec<String> {
     let mut v = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
-        let o = run(&s.objects, &s.frames, &config(rule), i as u64, 0.03);
+        let o = run(&s.objects, &s.frames, &config(rule), i as u64, miss_p());
         let ok = match s.approached {
             Some(a) => o.closes.len() == 1 && o.closes[0] == Some(a),
             None => o.closes.is_empty(),

@@ -107,6 +107,15 @@ pub fn camera_at(look: [f64; 3], d: f64, az: f64, pitch: f64) -> [f64; 3] {
     ]
 }
 
+/// Frame period of the scripted scenes, s: 0.1 (the paper's 10 fps), or 1/`SCENE_FPS`.
+pub fn frame_period_s() -> f64 {
+    std::env::var("SCENE_FPS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|f| *f > 0.0)
+        .map_or(0.1, |f| 1.0 / f)
+}
+
 /// Minimum-jerk profile s(τ), τ clamped to 0..=1.
 pub fn min_jerk(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);
@@ -610,7 +619,7 @@ pub fn protocol_spaced(
             merge: None,
             split: None,
         });
-        t += 0.1;
+        t += frame_period_s();
     }
     Scene {
         objects,
@@ -650,7 +659,7 @@ pub fn withdraw(seed: u64, n: usize) -> Scene {
         let look = add(add(c, aim), shake.sway(t, 0.6));
         let pos = add(camera_at(look, d, az, pitch), shake.tremor(t));
         frames.push(upright(t, pos, look));
-        t += 0.1;
+        t += frame_period_s();
     }
     Scene {
         objects,
@@ -687,7 +696,7 @@ pub fn pass_by(seed: u64) -> Scene {
             shake.tremor(t),
         );
         frames.push(upright(t, pos, look));
-        t += 0.1;
+        t += frame_period_s();
     }
     Scene {
         objects,
@@ -715,7 +724,7 @@ pub fn rest(seed: u64) -> Scene {
         let look = add(c, shake.sway(t, 0.5));
         let pos = add(camera_at(look, d, az, pitch), shake.tremor(t));
         frames.push(upright(t, pos, look));
-        t += 0.1;
+        t += frame_period_s();
     }
     Scene {
         objects,

@@ -6,7 +6,7 @@
 //! * **bearing** b: the angle between the ray to the centroid and the optical axis +z, degrees
 //!   (the wrist camera points where the hand goes);
 //! * **range rate** ṙ: least-squares slope of ‖c‖₂ over the seen samples of the window, mm/s
-//!   (negative = closing);
+//!   (negative = closing), leaving out merged or re-segmented samples;
 //! * **time to contact** ‖c‖₂ / (−ṙ), s, when closing;
 //! * **persistence**: the fraction of the window's frames in which the track was seen;
 //! * **approach**: how much nearer the object is now than at its farthest in the track's history
@@ -205,6 +205,9 @@ pub struct Evidence {
     pub cluster_id: Option<u32>,
     /// Whether it was seen in this frame.
     pub visible: bool,
+    /// Whether this frame's cluster was a merge or a re-segmentation
+    /// ([`crate::track::Track::segmented`]).
+    pub segmented: bool,
     /// Centroid estimate, mm, camera frame.
     pub centroid_mm: [f64; 3],
     /// ‖c‖₂, mm.
@@ -337,17 +340,19 @@ impl IntentRule {
 pub fn evidence_of_track(t: &Track, now_s: f64, window_s: f64, frames: usize) -> Evidence {
     let range_mm = t.range_mm();
     let in_window = |s: &&crate::track::TrackSample| now_s - s.time_s <= window_s + 1e-9;
-    let seen: Vec<(f64, f64)> = t
+    let seen = t.history().filter(in_window).filter(|s| s.seen).count();
+    // Merged or re-segmented samples' centroids are not the object's: no rates from them.
+    let clean: Vec<(f64, f64)> = t
         .history()
         .filter(in_window)
-        .filter(|s| s.seen)
+        .filter(|s| s.seen && !s.segmented)
         .map(|s| (s.time_s, norm(s.centroid_mm)))
         .collect();
-    let range_rate_mm_per_s = slope(&seen);
-    let persistence = (seen.len() as f64 / frames as f64).min(1.0);
+    let range_rate_mm_per_s = slope(&clean);
+    let persistence = (seen as f64 / frames as f64).min(1.0);
     let farthest = t
         .history()
-        .filter(|s| s.seen)
+        .filter(|s| s.seen && !s.segmented)
         .map(|s| norm(s.centroid_mm))
         .fold(range_mm, f64::max);
     let time_to_contact_s = (range_rate_mm_per_s < -1.0).then(|| range_mm / -range_rate_mm_per_s);
@@ -355,6 +360,7 @@ pub fn evidence_of_track(t: &Track, now_s: f64, window_s: f64, frames: usize) ->
         track_id: t.track_id,
         cluster_id: t.cluster_id,
         visible: t.visible(),
+        segmented: t.segmented,
         centroid_mm: t.centroid_mm,
         range_mm,
         bearing_deg: bearing_deg(t.centroid_mm),

@@ -25,7 +25,12 @@
 //! 5. **Splits**: one cluster becoming two — the association gives the original track the
 //!    nearest one; the other re-associates with a hidden merged track if one is there, else
 //!    starts a new track.
-//! 6. **Coasting**: an unmatched track coasts on its prediction for up to `coast_frames` frames
+//! 6. **Velocity**: blended (gain `velocity_gain`) with the displacement since the track was
+//!    last seen; updated only between two clean views ([`Track::segmented`] false: not merged,
+//!    no merge into it beginning or ending, the cluster's largest extent within 1.4× and its
+//!    point count within 1.6× of the previous one's), since a merge, split or partial view moves the centroid
+//!    without motion.
+//! 7. **Coasting**: an unmatched track coasts on its prediction for up to `coast_frames` frames
 //!    before it is dropped (tentative tracks, seen fewer than `confirm_frames` times, are dropped
 //!    at their first miss).
 //!
@@ -131,12 +136,21 @@ pub struct TrackSample {
     pub centroid_mm: [f64; 3],
     /// Whether a cluster was associated in this frame (directly or through a merge).
     pub seen: bool,
+    /// Whether that cluster was a merge or a re-segmentation ([`Track::segmented`]): its
+    /// centroid is not comparable with the other samples'.
+    pub segmented: bool,
 }
 
 /// A merge moves the host's centroid by at least this fraction of the two objects' separation …
 const MERGE_SHIFT: f64 = 0.2;
 /// … and at least this much, mm (above the centroid noise).
 const MERGE_MIN_SHIFT_MM: f64 = 10.0;
+
+/// A cluster whose largest extent changes by more than this factor from one association to the
+/// next has been segmented differently: its centroid jump does not update the velocity …
+const SEGMENT_EXTENT_RATIO: f64 = 1.4;
+/// … nor one whose point count changes by more than this factor.
+const SEGMENT_POINTS_RATIO: f64 = 1.6;
 
 /// Most samples kept per track whatever the frame rate.
 const HISTORY_CAP: usize = 64;
@@ -167,6 +181,12 @@ pub struct Track {
     pub last_seen_s: f64,
     /// Set while the object is merged into another track's cluster: that track's id.
     pub merged_into: Option<u64>,
+    /// The last association was not a clean view of this object alone: it is merged into
+    /// another track's cluster, another track's merge into its cluster began or ended, or the
+    /// cluster's size changed abruptly (see the module documentation). Its centroid then says little about
+    /// the object's motion.
+    pub segmented: bool,
+    hosting: bool,
     merge_offset_mm: [f64; 3],
     history: VecDeque<TrackSample>,
 }
@@ -188,10 +208,17 @@ impl Track {
     }
 
     /// Marks the track seen at `now_s` at its current centroid.
-    fn seen_at(&mut self, now_s: f64, span_s: f64) {
+    fn seen_at(&mut self, now_s: f64, span_s: f64, segmented: bool) {
         self.misses = 0;
         self.last_seen_s = now_s;
-        push_sample(&mut self.history, now_s, self.centroid_mm, true, span_s);
+        self.segmented = segmented;
+        push_sample(
+            &mut self.history,
+            now_s,
+            self.centroid_mm,
+            Some(segmented),
+            span_s,
+        );
     }
 
     /// ‖c‖₂, mm (Algorithm 1's `distance_to_camera` of the estimate).
@@ -365,32 +392,51 @@ impl Tracker {
             }
         }
 
+        // Clusters that also hold a merged track.
+        let mut hosted = vec![false; clusters.len()];
+        for ci in merged.iter().flatten() {
+            hosted[*ci] = true;
+        }
+
         // 5. Update associated tracks, coast or merge the others.
         for ti in 0..self.tracks.len() {
             let pred = add(predicted[ti], common);
             if let Some(ci) = cluster_of[ti] {
                 let c = clusters[ci];
                 let t = &mut self.tracks[ti];
-                if dt > 0.0 {
+                let extent = c.extent_mm.iter().copied().fold(0.0, f64::max);
+                // A cluster much larger or smaller than the track's last one is a segmentation
+                // change (a merge, a split, a partial view): its centroid jump is not motion.
+                // So is the first and the last frame in which the cluster holds a merged track.
+                let resegmented = hosted[ci] != t.hosting
+                    || !similar(extent, t.max_extent_mm, SEGMENT_EXTENT_RATIO)
+                    || !similar(c.points as f64, t.points as f64, SEGMENT_POINTS_RATIO);
+                // The velocity is measured only between two clean views of the object.
+                let last_seen = t.history.iter().rev().find(|s| s.seen && !s.segmented);
+                let last_was_clean = t
+                    .history
+                    .iter()
+                    .rev()
+                    .find(|s| s.seen)
+                    .is_some_and(|s| !s.segmented);
+                if let (true, false, true, Some(last)) =
+                    (dt > 0.0, resegmented, last_was_clean, last_seen)
+                {
                     let g = self.cfg.velocity_gain;
-                    let measured = scale(sub(c.centroid_mm, t.centroid_mm), 1.0 / dt);
-                    let gap = (now_s - t.last_seen_s).max(dt);
-                    // A long coast's displacement is spread over the whole gap.
-                    let measured = if gap > dt {
-                        scale(sub(c.centroid_mm, t.centroid_mm), 1.0 / gap)
-                    } else {
-                        measured
-                    };
+                    // Displacement since the track was last seen, over that time.
+                    let gap = (now_s - last.time_s).max(dt);
+                    let measured = scale(sub(c.centroid_mm, last.centroid_mm), 1.0 / gap);
                     t.velocity_mm_per_s =
                         add(scale(t.velocity_mm_per_s, 1.0 - g), scale(measured, g));
                 }
+                t.hosting = hosted[ci];
                 t.centroid_mm = c.centroid_mm;
                 t.cluster_id = Some(c.id);
-                t.max_extent_mm = c.extent_mm.iter().copied().fold(0.0, f64::max);
+                t.max_extent_mm = extent;
                 t.points = c.points;
                 t.hits = t.hits.saturating_add(1);
                 t.merged_into = None;
-                t.seen_at(now_s, self.cfg.history_s);
+                t.seen_at(now_s, self.cfg.history_s, resegmented);
             } else if let Some(ci) = merged[ti] {
                 let c = clusters[ci];
                 let host_id = owner[ci].map(|hi| self.tracks[hi].track_id);
@@ -401,7 +447,7 @@ impl Tracker {
                 t.merged_into = host_id;
                 t.centroid_mm = add(c.centroid_mm, t.merge_offset_mm);
                 t.cluster_id = Some(c.id);
-                t.seen_at(now_s, self.cfg.history_s);
+                t.seen_at(now_s, self.cfg.history_s, true);
             } else {
                 let t = &mut self.tracks[ti];
                 t.centroid_mm = pred;
@@ -411,7 +457,7 @@ impl Tracker {
                     &mut t.history,
                     now_s,
                     t.centroid_mm,
-                    false,
+                    None,
                     self.cfg.history_s,
                 );
             }
@@ -434,7 +480,13 @@ impl Tracker {
                 continue;
             }
             let mut history = VecDeque::with_capacity(8);
-            push_sample(&mut history, now_s, c.centroid_mm, true, self.cfg.history_s);
+            push_sample(
+                &mut history,
+                now_s,
+                c.centroid_mm,
+                Some(false),
+                self.cfg.history_s,
+            );
             self.tracks.push(Track {
                 track_id: self.next_id,
                 cluster_id: Some(c.id),
@@ -447,6 +499,8 @@ impl Tracker {
                 born_s: now_s,
                 last_seen_s: now_s,
                 merged_into: None,
+                segmented: false,
+                hosting: false,
                 merge_offset_mm: [0.0; 3],
                 history,
             });
@@ -455,17 +509,19 @@ impl Tracker {
     }
 }
 
+/// Appends a sample: `seen` = `Some(segmented)` when a cluster was associated, `None` if not.
 fn push_sample(
     h: &mut VecDeque<TrackSample>,
     time_s: f64,
     centroid_mm: [f64; 3],
-    seen: bool,
+    seen: Option<bool>,
     span_s: f64,
 ) {
     h.push_back(TrackSample {
         time_s,
         centroid_mm,
-        seen,
+        seen: seen.is_some(),
+        segmented: seen.unwrap_or(false),
     });
     while h.len() > HISTORY_CAP || h.front().is_some_and(|s| time_s - s.time_s > span_s) {
         h.pop_front();
@@ -582,6 +638,11 @@ fn hungarian(cost: &[Vec<f64>]) -> Vec<(usize, usize)> {
         .filter(|&j| p[j] != 0)
         .map(|j| (p[j] - 1, j - 1))
         .collect()
+}
+
+/// Whether `a` and `b` (> 0) are within a factor `ratio` of each other.
+fn similar(a: f64, b: f64, ratio: f64) -> bool {
+    a > 0.0 && b > 0.0 && a <= b * ratio && b <= a * ratio
 }
 
 fn median(v: &mut [f64]) -> f64 {

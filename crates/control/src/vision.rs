@@ -527,6 +527,7 @@ impl VisionMode {
         let tau = self.cfg.tau.tau_mm(Some(e.max_extent_mm));
         self.tau_mm = tau;
         e.visible
+            && !e.segmented
             && self.gated(e.centroid_mm) < tau
             && e.bearing_deg <= ic.max_bearing_deg
             && e.approached_mm >= ic.min_approach_mm
@@ -568,7 +569,9 @@ impl VisionMode {
             l.last_distance_mm = distance_mm;
             l.last_range_rate_mm_per_s = e.range_rate_mm_per_s;
         }
-        if e.range_mm <= ic.contact_range_mm {
+        // Within the contact range, or while the object's cluster is merged with another or
+        // re-segmented, its centroid says little about where the hand is going.
+        if e.range_mm <= ic.contact_range_mm || e.segmented {
             return None;
         }
         let sweep_deg = ray_angle_deg(lock.ray_mm, e.centroid_mm);

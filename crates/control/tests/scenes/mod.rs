@@ -56,7 +56,7 @@ pub struct Pose {
     pub palm_down: bool,
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -143,14 +143,17 @@ pub struct FrameSpec {
     pub split: Option<usize>,
 }
 
+/// A cluster to be: (object, centroid, size, share of the object's points).
+type Item = (Option<usize>, [f64; 3], [f64; 3], f64);
+
 /// Builds the frame's detection; returns it with the camera-frame centroid of every object
-/// (visible or not) and the cluster id of each visible object.
+/// (visible or not) and the object behind each cluster id.
 pub fn detect(
     objects: &[Object],
     f: &FrameSpec,
     rng: &mut Rng,
     miss_p: f64,
-) -> (Detection, Vec<[f64; 3]>, Vec<Option<u32>>) {
+) -> (Detection, Vec<[f64; 3]>, Vec<Option<usize>>) {
     let cams: Vec<[f64; 3]> = objects
         .iter()
         .map(|o| {
@@ -163,12 +166,12 @@ pub fn detect(
         })
         .collect();
     let near_range = cams.iter().any(|c| norm(*c) < 150.0);
-    let mut items: Vec<(Option<usize>, [f64; 3], [f64; 3])> = Vec::new();
+    let mut items: Vec<Item> = Vec::new();
     if !f.pose.palm_down && !near_range {
         for (i, (o, c)) in objects.iter().zip(&cams).enumerate() {
             let in_fov = c[2] > 150.0 && (c[0] / c[2]).abs() < 0.62 && (c[1] / c[2]).abs() < 0.38;
             if in_fov && rng.unit() >= miss_p {
-                items.push((Some(i), *c, o.size_mm));
+                items.push((Some(i), *c, o.size_mm, 1.0));
             }
         }
     }
@@ -188,6 +191,7 @@ pub fn detect(
                 items[ia].2[1],
                 items[ia].2[2],
             ];
+            items[ia].3 += items[ib].3;
             items.remove(ib);
         }
     }
@@ -196,26 +200,26 @@ pub fn detect(
             let c = items[ia].1;
             let size = items[ia].2;
             items[ia].1 = [c[0] - 25.0, c[1], c[2]];
-            items.push((None, [c[0] + 25.0, c[1], c[2]], size));
+            items[ia].3 *= 0.5;
+            items.push((Some(a), [c[0] + 25.0, c[1], c[2]], size, items[ia].3));
         }
     }
     if let Extra::Fixed(c) = f.extra {
-        items.push((None, c, [80.0, 60.0, 40.0]));
+        items.push((None, c, [80.0, 60.0, 40.0], 1.0));
     }
     // Shuffle: DBSCAN ids follow image order, not identity.
     for i in (1..items.len()).rev() {
         let j = rng.below(i + 1);
         items.swap(i, j);
     }
-    let mut ids = vec![None; objects.len()];
+    // The object behind each cluster id (a merged cluster: the first object; a split piece:
+    // its object; an extra: none).
+    let ids: Vec<Option<usize>> = items.iter().map(|x| x.0).collect();
     let clusters: Vec<Cluster> = items
         .iter()
         .enumerate()
-        .map(|(k, (obj, c, size))| {
-            if let Some(i) = obj {
-                ids[*i] = Some(k as u32);
-            }
-            let points = (4.0e7 / (c[2] * c[2])).clamp(40.0, 5000.0) as usize;
+        .map(|(k, (_, c, size, share))| {
+            let points = (share * (4.0e7 / (c[2] * c[2])).clamp(40.0, 5000.0)) as usize;
             let mut e = *size;
             e.sort_by(|a, b| b.total_cmp(a));
             Cluster {
@@ -285,6 +289,8 @@ pub struct Outcome {
     pub first_close_s: Option<f64>,
     /// Frames in which the locked track id differed from the one locked at arming.
     pub lock_switches: usize,
+    /// The object behind the locked cluster at each arm.
+    pub lock_objects: Vec<Option<usize>>,
 }
 
 /// Runs the vision mode (with the grasp cycle of the paper's protocol, no glove feedback) over
@@ -324,7 +330,7 @@ pub fn run(
                 last_target = Some(t.centroid_mm);
                 // The object behind the target's cluster in this frame, if it was seen.
                 if let Some(c) = t.cluster_id {
-                    last_object = ids.iter().position(|x| *x == Some(c));
+                    last_object = ids.get(c as usize).copied().flatten();
                 }
             }
             if std::env::var_os("SCENE_DEBUG").is_some() {
@@ -346,6 +352,17 @@ pub fn run(
                         e.range_rate_mm_per_s.round()
                     ))
                 );
+                for t in mode.tracker().tracks() {
+                    eprintln!(
+                        "    track {} cluster {:?} at {:?} merged_into {:?} misses {} segmented {}",
+                        t.track_id,
+                        t.cluster_id,
+                        t.centroid_mm.map(|v| v.round()),
+                        t.merged_into,
+                        t.misses,
+                        t.segmented
+                    );
+                }
             }
             match mode.target().filter(|t| t.locked) {
                 Some(t) => match cur_lock {
@@ -375,6 +392,7 @@ pub fn run(
                     (Phase::Idle, Phase::Armed) => {
                         out.arms += 1;
                         out.lock_tracks.push(mode.target().and_then(|t| t.track_id));
+                        out.lock_objects.push(last_object);
                     }
                     (Phase::Armed, Phase::Idle) => out.cancels += 1,
                     (Phase::Armed, Phase::Closing) => {

@@ -30,6 +30,36 @@
 //!   away or put the object down), so a release never re-triggers a close on the same object.
 //!
 //! With the defaults (3 of 5) one noisy frame neither arms nor cancels.
+//!
+//! The above is target rule `eq14` ([`VisionConfig::target_rule`], the default and the paper's
+//! reading). Target rule `intent` departs from the paper: clusters are tracked across frames
+//! ([`crate::track`]) and the target is the object the hand is closing on over time
+//! ([`crate::intent`]). With it, per frame ([`VisionMode::observe`], then
+//! [`VisionMode::decide`]):
+//!
+//! * Idle → **Armed** (lock) when the selected track is *in* in `trigger_frames` of the window:
+//!   seen, gated distance < τ (its extent), bearing ≤ `intent.max_bearing_deg`, approached by
+//!   ≥ `intent.min_approach_mm` and not receding faster than `intent.withdraw_mm_per_s`. A new
+//!   selection restarts the count. The lock then follows that **track id**, whatever the
+//!   cluster ids, merges or splits.
+//! * Armed → Idle (cancel) when `cancel_frames` of the window are *out* for the locked track:
+//!   **withdraw** (range rate > `intent.withdraw_mm_per_s`), **pass-by** (bearing >
+//!   `intent.pass_by_bearing_deg`, or its ray turned by > `intent.pass_by_sweep_deg` since the
+//!   lock, while the hand is not closing in faster than `intent.commit_closing_mm_per_s`: near
+//!   the object an approach turns the ray too), moved away (≥ τ + `hysteresis_mm`), or **lost** in a valid frame beyond
+//!   `intent.contact_range_mm`. Within the contact range, and in frames with too few valid
+//!   points, nothing counts against the lock (the hand hides the object, or it is inside the
+//!   camera's minimum range). `motor_state` false and the release triggers cancel as with eq14.
+//! * Armed → **Closing** (commit) when `delay_s` has elapsed *and* the hand is at the object
+//!   (range ≤ `intent.commit_range_mm`) or still closing on it (faster than
+//!   `intent.commit_closing_mm_per_s`); otherwise the close waits, Armed.
+//! * Once Closing has started nothing in the vision mode cancels or releases: losing the target
+//!   at close range is expected (releases come from the cycle, the buttons and the supervisor).
+//! * Post-grasp **lockout**: back in Idle, no new lock until `cancel_frames` of the window are
+//!   *away* frames: a valid frame with the table's normal within `intent.upright_max_deg` of its
+//!   normal at the lock (palm-down, or no plane, is not away) and no seen object within
+//!   τ + `hysteresis_mm` at a bearing ≤ `intent.pass_by_bearing_deg` (a held object, fixed in
+//!   the camera frame near the lens, is not away).
 
 use exograsp_core::config::{ControlGate, ControlLawConfig};
 use exograsp_core::{Detection, Status};
@@ -38,7 +68,62 @@ use serde::{Deserialize, Serialize};
 use crate::cycle::GraspCycle;
 use crate::error::{check, finite_nonneg, finite_pos, ControlError};
 use crate::event::{Phase, Reason, StepCtx};
+use crate::intent::{
+    evidence_of_track, ray_angle_deg, Evidence, IntentConfig, IntentReason, IntentRule,
+};
 use crate::tau::TauModel;
+use crate::track::{Tracker, TrackerConfig};
+
+/// Which rule chooses the target the vision mode arms on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum VisionTargetRule {
+    /// `"eq14"`: the paper's rule, faithfully — each frame's eq. 14 target
+    /// ([`exograsp_core::Detection::target`]) with the frame-count hysteresis and centroid-jump
+    /// test described above. The tracker still runs, only to report the target's track id.
+    #[default]
+    #[serde(rename = "eq14")]
+    Eq14,
+    /// `"intent"` (departs from the paper): the object the hand is closing on over time
+    /// ([`crate::intent`]) on tracked clusters ([`crate::track`]); the lock follows the track
+    /// id, a pending grasp is cancelled on withdraw, pass-by or loss beyond the contact range,
+    /// the close starts after the delay only once the hand is at the object or still closing on
+    /// it, and the post-grasp lockout holds until the table is seen again upright with no object
+    /// within τ + hysteresis near the optical axis (see the module documentation). A still hand
+    /// never arms (`intent.min_approach_mm`); a hand that stops short of the commit range waits,
+    /// Armed (set `intent.commit_range_mm` high to close after the delay wherever the hand is).
+    #[serde(rename = "intent")]
+    Intent,
+}
+
+/// The vision mode's current target, for logging (camera frame).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TargetIdentity {
+    /// Track id ([`crate::track::Track::track_id`]), if the target is tracked.
+    pub track_id: Option<u64>,
+    /// Cluster id in the last frame (`None` when the locked track is hidden or coasting).
+    pub cluster_id: Option<u32>,
+    /// Centroid, mm, camera frame (estimated while hidden).
+    pub centroid_mm: [f64; 3],
+    /// Gated distance (z_o or ‖c‖₂ per [`VisionConfig::gate`]), mm.
+    pub distance_mm: f64,
+    /// Whether this is the locked target of a pending or committed grasp (target rule
+    /// `intent`, phases Armed to Releasing), rather than the current candidate.
+    pub locked: bool,
+}
+
+/// The locked track of the intent rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lock {
+    track_id: u64,
+    ray_mm: [f64; 3],
+    normal: Option<[f64; 3]>,
+    centroid_mm: [f64; 3],
+    cluster_id: Option<u32>,
+    last_range_mm: f64,
+    last_distance_mm: f64,
+    last_range_rate_mm_per_s: f64,
+    frames_missing: u32,
+}
 
 /// Parameters of the vision mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,8 +144,16 @@ pub struct VisionConfig {
     /// Hysteresis band above τ, mm: *moved away* means d ≥ τ + this. Default 50 mm.
     pub hysteresis_mm: f64,
     /// A target centroid moving more than this between consecutive frames is a different
-    /// object, mm. Default 100 mm (3 m/s at 30 fps, faster than a reaching hand).
+    /// object, mm. Default 100 mm (3 m/s at 30 fps, faster than a reaching hand). Target rule
+    /// `eq14` only.
     pub jump_mm: f64,
+    /// Target rule: `"eq14"` (default, the paper) or `"intent"` (departs from the paper); see
+    /// [`VisionTargetRule`].
+    pub target_rule: VisionTargetRule,
+    /// Cluster tracker (both rules: with `eq14` only for the logged track id).
+    pub tracker: TrackerConfig,
+    /// Intent rule and its arming, cancelling and lockout thresholds (target rule `intent`).
+    pub intent: IntentConfig,
 }
 
 impl Default for VisionConfig {
@@ -74,6 +167,9 @@ impl Default for VisionConfig {
             cancel_frames: 3,
             hysteresis_mm: 50.0,
             jump_mm: 100.0,
+            target_rule: VisionTargetRule::Eq14,
+            tracker: TrackerConfig::default(),
+            intent: IntentConfig::default(),
         }
     }
 }
@@ -129,7 +225,9 @@ impl VisionConfig {
             &f("jump_mm"),
             "a finite value > 0",
             self.jump_mm,
-        )
+        )?;
+        self.tracker.validate(&f("tracker"))?;
+        self.intent.validate(&f("intent"))
     }
 }
 
@@ -213,6 +311,16 @@ pub struct VisionMode {
     last_centroid: Option<[f64; 3]>,
     jump_run: u32,
     tau_mm: f64,
+    tracker: Tracker,
+    intent: IntentRule,
+    frame_obs: Option<TargetObservation>,
+    frame_eq14_cluster: Option<u32>,
+    frame_status: Status,
+    frame_normal: Option<[f64; 3]>,
+    frame_time_s: f64,
+    lock: Option<Lock>,
+    held: Option<Lock>,
+    candidate: Option<u64>,
 }
 
 impl VisionMode {
@@ -220,7 +328,6 @@ impl VisionMode {
     pub fn new(cfg: VisionConfig) -> Self {
         let tau_mm = cfg.tau.tau_mm(None);
         Self {
-            cfg,
             in_mask: 0,
             out_mask: 0,
             seen_phase: Phase::Idle,
@@ -228,6 +335,17 @@ impl VisionMode {
             last_centroid: None,
             jump_run: 0,
             tau_mm,
+            tracker: Tracker::new(cfg.tracker.clone()),
+            intent: IntentRule::new(cfg.intent.clone()),
+            frame_obs: None,
+            frame_eq14_cluster: None,
+            frame_status: Status::NoObjects,
+            frame_normal: None,
+            frame_time_s: 0.0,
+            lock: None,
+            held: None,
+            candidate: None,
+            cfg,
         }
     }
 
@@ -253,6 +371,309 @@ impl VisionMode {
         self.out_mask = 0;
         self.last_centroid = None;
         self.jump_run = 0;
+        self.candidate = None;
+        // Not armed: the cycle has cancelled a pending grasp, so no lock remains.
+        self.lock = None;
+    }
+
+    /// The cluster tracker (updated by [`VisionMode::observe`]).
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
+    /// The intent rule's state (updated by [`VisionMode::observe`] with either target rule, so
+    /// that both can be compared on the same frames).
+    pub fn intent(&self) -> &IntentRule {
+        &self.intent
+    }
+
+    /// The current target: with `eq14`, the last frame's eq. 14 target; with `intent`, the
+    /// locked track from arming until the end of the grasp (as of the last
+    /// [`VisionMode::decide`] or [`VisionMode::tick`]), else the selected candidate.
+    pub fn target(&self) -> Option<TargetIdentity> {
+        match self.cfg.target_rule {
+            VisionTargetRule::Eq14 => self.frame_obs.map(|o| TargetIdentity {
+                track_id: self
+                    .frame_eq14_cluster
+                    .and_then(|c| self.tracker.track_of_cluster(c))
+                    .map(|t| t.track_id),
+                cluster_id: self.frame_eq14_cluster,
+                centroid_mm: o.centroid_mm,
+                distance_mm: o.distance_mm,
+                locked: false,
+            }),
+            VisionTargetRule::Intent => {
+                if let Some(l) = self.lock.or(self.held.filter(|_| {
+                    matches!(
+                        self.seen_phase,
+                        Phase::Closing | Phase::Holding | Phase::Releasing
+                    )
+                })) {
+                    Some(TargetIdentity {
+                        track_id: Some(l.track_id),
+                        cluster_id: l.cluster_id,
+                        centroid_mm: l.centroid_mm,
+                        distance_mm: l.last_distance_mm,
+                        locked: true,
+                    })
+                } else {
+                    self.intent.selected().map(|e| TargetIdentity {
+                        track_id: Some(e.track_id),
+                        cluster_id: e.cluster_id,
+                        centroid_mm: e.centroid_mm,
+                        distance_mm: self.gated(e.centroid_mm),
+                        locked: false,
+                    })
+                }
+            }
+        }
+    }
+
+    /// The gated distance (z_o or ‖c‖₂) of a centroid, mm.
+    fn gated(&self, c: [f64; 3]) -> f64 {
+        gated_distance(self.cfg.gate, c)
+    }
+
+    /// Takes in a new frame at `now_s`: updates the tracker and the intent rule and keeps the
+    /// frame's eq. 14 target and table plane for [`VisionMode::decide`]. Call it for every
+    /// frame, also while the supervisor is not armed (the tracks then stay current).
+    pub fn observe(&mut self, det: &Detection, now_s: f64) {
+        self.tracker.update(det, now_s);
+        self.intent.update(&self.tracker, now_s);
+        self.frame_obs = TargetObservation::from_detection(det, self.cfg.gate);
+        self.frame_eq14_cluster = self.frame_obs.and(det.target.map(|t| t.id));
+        self.frame_status = det.status;
+        self.frame_normal = det.plane.map(|p| p.plane.normal);
+        self.frame_time_s = now_s;
+        // The locked (or held) track's last seen centroid, for the log; a track that ended
+        // (hidden for longer than the tracker coasts) keeps its id and last seen centroid.
+        let gate = self.cfg.gate;
+        for l in [self.lock.as_mut(), self.held.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            match self.tracker.track(l.track_id).filter(|t| t.visible()) {
+                Some(t) => {
+                    l.centroid_mm = t.centroid_mm;
+                    l.cluster_id = t.cluster_id;
+                    l.last_distance_mm = gated_distance(gate, t.centroid_mm);
+                }
+                None => l.cluster_id = None,
+            }
+        }
+    }
+
+    /// Decides on the frame last passed to [`VisionMode::observe`] under `motor_state`: the
+    /// configured target rule may arm, cancel or clear the lockout; then the time rules of
+    /// [`VisionMode::tick`] run.
+    pub fn decide(&mut self, motor_state: bool, cycle: &mut GraspCycle, ctx: &mut StepCtx<'_>) {
+        match self.cfg.target_rule {
+            VisionTargetRule::Eq14 => {
+                let obs = self.frame_obs;
+                self.on_frame(obs.as_ref(), motor_state, cycle, ctx);
+            }
+            VisionTargetRule::Intent => self.on_frame_intent(motor_state, cycle, ctx),
+        }
+    }
+
+    /// [`VisionMode::observe`] then [`VisionMode::decide`], at the step's time.
+    pub fn on_detection(
+        &mut self,
+        det: &Detection,
+        motor_state: bool,
+        cycle: &mut GraspCycle,
+        ctx: &mut StepCtx<'_>,
+    ) {
+        self.observe(det, ctx.now_s);
+        self.decide(motor_state, cycle, ctx);
+    }
+
+    fn push_in(&mut self, is_in: bool) -> u32 {
+        let w = self.window();
+        self.in_mask = ((self.in_mask << 1) | is_in as u32) & w;
+        self.in_mask.count_ones()
+    }
+
+    fn push_out(&mut self, is_out: bool) -> u32 {
+        let w = self.window();
+        self.out_mask = ((self.out_mask << 1) | is_out as u32) & w;
+        self.out_mask.count_ones()
+    }
+
+    /// Post-grasp lockout (intent): the table is seen upright again (the plane normal within
+    /// `upright_max_deg` of the normal at the lock) and no confirmed object is within
+    /// τ + hysteresis near the optical axis.
+    fn away_frame(&self) -> bool {
+        if !matches!(self.frame_status, Status::Ok | Status::NoObjects) {
+            return false;
+        }
+        let reference = self.held.and_then(|h| h.normal);
+        if let (Some(n), Some(r)) = (self.frame_normal, reference) {
+            if ray_angle_deg(n, r) > self.cfg.intent.upright_max_deg {
+                return false;
+            }
+        }
+        !self.intent.evidence().iter().any(|e| {
+            e.visible
+                && e.bearing_deg <= self.cfg.intent.pass_by_bearing_deg
+                && self.gated(e.centroid_mm)
+                    < self.cfg.tau.tau_mm(Some(e.max_extent_mm)) + self.cfg.hysteresis_mm
+        })
+    }
+
+    /// Whether `e` counts as *in* for arming (intent).
+    fn intent_in(&mut self, e: &Evidence) -> bool {
+        let ic = &self.cfg.intent;
+        let tau = self.cfg.tau.tau_mm(Some(e.max_extent_mm));
+        self.tau_mm = tau;
+        e.visible
+            && !e.segmented
+            && self.gated(e.centroid_mm) < tau
+            && e.bearing_deg <= ic.max_bearing_deg
+            && e.approached_mm >= ic.min_approach_mm
+            && e.range_rate_mm_per_s <= ic.withdraw_mm_per_s
+    }
+
+    /// Classifies the locked track in this frame: `Some(reason)` = *out*, `None` = not out.
+    fn locked_out_reason(&mut self) -> Option<IntentReason> {
+        let ic = self.cfg.intent.clone();
+        let lock = self.lock?;
+        let frames = 1 + (ic.window_s * 1000.0) as usize; // only persistence uses it
+        let evidence = self.intent.evidence_of(lock.track_id).copied().or_else(|| {
+            self.tracker
+                .track(lock.track_id)
+                .map(|t| evidence_of_track(t, self.frame_time_s, ic.window_s, frames))
+        });
+        // A frame with too few valid points (something within the camera's minimum range, the
+        // hand occluding) says nothing about where the locked object went.
+        let blind = self.frame_status == Status::InvalidFrame;
+        let lost = |l: &Lock| {
+            (!blind && l.last_range_mm > ic.contact_range_mm).then_some(IntentReason::Lost {
+                track_id: l.track_id,
+                last_range_mm: l.last_range_mm,
+                frames_missing: l.frames_missing,
+            })
+        };
+        let Some(e) = evidence.filter(|e| e.visible) else {
+            let l = self.lock.as_mut()?;
+            l.frames_missing = l.frames_missing.saturating_add(1);
+            let l = *l;
+            return lost(&l);
+        };
+        let distance_mm = self.gated(e.centroid_mm);
+        let tau_mm = self.cfg.tau.tau_mm(Some(e.max_extent_mm));
+        self.tau_mm = tau_mm;
+        if let Some(l) = self.lock.as_mut() {
+            l.frames_missing = 0;
+            l.last_range_mm = e.range_mm;
+            l.last_distance_mm = distance_mm;
+            l.last_range_rate_mm_per_s = e.range_rate_mm_per_s;
+        }
+        // Within the contact range, or while the object's cluster is merged with another or
+        // re-segmented, its centroid says little about where the hand is going.
+        if e.range_mm <= ic.contact_range_mm || e.segmented {
+            return None;
+        }
+        let sweep_deg = ray_angle_deg(lock.ray_mm, e.centroid_mm);
+        if e.range_rate_mm_per_s > ic.withdraw_mm_per_s {
+            Some(IntentReason::Withdrawn {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                range_rate_mm_per_s: e.range_rate_mm_per_s,
+                withdraw_mm_per_s: ic.withdraw_mm_per_s,
+            })
+        } else if (e.bearing_deg > ic.pass_by_bearing_deg || sweep_deg > ic.pass_by_sweep_deg)
+            && e.range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+        {
+            Some(IntentReason::PassedBy {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                bearing_deg: e.bearing_deg,
+                sweep_deg,
+            })
+        } else if distance_mm >= tau_mm + self.cfg.hysteresis_mm {
+            Some(IntentReason::MovedAway {
+                track_id: e.track_id,
+                cluster_id: e.cluster_id,
+                distance_mm,
+                tau_mm,
+            })
+        } else {
+            None
+        }
+    }
+
+    /// Target rule `intent` on the observed frame (see [`VisionTargetRule::Intent`]).
+    fn on_frame_intent(
+        &mut self,
+        motor_state: bool,
+        cycle: &mut GraspCycle,
+        ctx: &mut StepCtx<'_>,
+    ) {
+        self.sync_phase(cycle);
+        match cycle.phase() {
+            Phase::Idle => {
+                if !motor_state {
+                    self.in_mask = 0;
+                } else if self.lockout {
+                    let away = self.away_frame();
+                    if self.push_out(away) >= self.cfg.cancel_frames {
+                        self.lockout = false;
+                        self.held = None;
+                        self.in_mask = 0;
+                        self.out_mask = 0;
+                    }
+                } else {
+                    let sel = self.intent.selected().copied();
+                    let id = sel.map(|e| e.track_id);
+                    if id != self.candidate {
+                        self.in_mask = 0;
+                        self.candidate = id;
+                    }
+                    let is_in = sel.is_some_and(|e| self.intent_in(&e));
+                    if self.push_in(is_in) >= self.cfg.trigger_frames {
+                        if let Some(e) = sel {
+                            let distance_mm = self.gated(e.centroid_mm);
+                            self.lock = Some(Lock {
+                                track_id: e.track_id,
+                                ray_mm: e.centroid_mm,
+                                normal: self.frame_normal,
+                                centroid_mm: e.centroid_mm,
+                                cluster_id: e.cluster_id,
+                                last_range_mm: e.range_mm,
+                                last_distance_mm: distance_mm,
+                                last_range_rate_mm_per_s: e.range_rate_mm_per_s,
+                                frames_missing: 0,
+                            });
+                            let reason = IntentReason::Locked {
+                                track_id: e.track_id,
+                                cluster_id: e.cluster_id,
+                                distance_mm,
+                                tau_mm: self.tau_mm,
+                                bearing_deg: e.bearing_deg,
+                                range_rate_mm_per_s: e.range_rate_mm_per_s,
+                                approached_mm: e.approached_mm,
+                                time_to_contact_s: e.time_to_contact_s,
+                                score: e.smoothed_score,
+                            };
+                            cycle.transition(Phase::Armed, Reason::Intent(reason), ctx);
+                        }
+                    }
+                }
+            }
+            Phase::Armed => {
+                let out = self.locked_out_reason();
+                if self.push_out(out.is_some()) >= self.cfg.cancel_frames {
+                    if let Some(r) = out {
+                        cycle.transition(Phase::Idle, Reason::Intent(r), ctx);
+                    }
+                }
+            }
+            Phase::Closing | Phase::Holding | Phase::Releasing => {}
+        }
+        self.tick(motor_state, cycle, ctx);
     }
 
     fn window(&self) -> u32 {
@@ -270,6 +691,12 @@ impl VisionMode {
             self.out_mask = 0;
             if matches!(p, Phase::Closing | Phase::Holding | Phase::Releasing) {
                 self.lockout = true;
+                if let Some(l) = self.lock.take() {
+                    self.held = Some(l);
+                }
+            }
+            if p == Phase::Idle {
+                self.lock = None;
             }
             self.seen_phase = p;
         }
@@ -369,15 +796,40 @@ impl VisionMode {
         if !motor_state {
             cycle.transition(Phase::Idle, Reason::MotorStateFalse, ctx);
         } else if ctx.now_s - cycle.state().since_s >= self.cfg.delay_s - crate::TIME_EPS_S {
-            cycle.transition(
-                Phase::Closing,
-                Reason::DelayElapsed {
+            let ic = &self.cfg.intent;
+            if self.cfg.target_rule == VisionTargetRule::Intent
+                && self.lock.is_some_and(|l| {
+                    l.last_range_mm > ic.commit_range_mm
+                        && l.last_range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+                })
+            {
+                // The hand has stopped short of the locked object (or is moving away): the close
+                // waits, Armed, until the hand goes on to the object; the withdraw, pass-by and
+                // moved-away rules cancel it otherwise.
+                return;
+            }
+            let reason = match (self.cfg.target_rule, self.lock) {
+                (VisionTargetRule::Intent, Some(l)) => Reason::Intent(IntentReason::DelayElapsed {
+                    delay_s: self.cfg.delay_s,
+                    track_id: l.track_id,
+                    cluster_id: l.cluster_id,
+                    distance_mm: l.last_distance_mm,
+                }),
+                _ => Reason::DelayElapsed {
                     delay_s: self.cfg.delay_s,
                 },
-                ctx,
-            );
+            };
+            cycle.transition(Phase::Closing, reason, ctx);
         }
         self.sync_phase(cycle);
+    }
+}
+
+/// The distance eq. 15 gates on: z_o, or ‖c‖₂ (Algorithm 1), mm.
+fn gated_distance(gate: ControlGate, c: [f64; 3]) -> f64 {
+    match gate {
+        ControlGate::Z => c[2],
+        ControlGate::Norm => crate::track::norm(c),
     }
 }
 
@@ -714,5 +1166,402 @@ mod tests {
         let from_core = VisionConfig::from_core(&ControlLawConfig::default());
         assert_eq!(from_core.tau, TauModel::Fixed { tau_mm: 400.0 });
         assert_eq!(from_core.gate, ControlGate::Z);
+    }
+
+    /// Target rule `intent`: a rig driven by detections.
+    mod intent_rule {
+        use super::*;
+        use crate::intent::IntentReason;
+        use exograsp_core::{Cluster, Plane, PlaneFit, StageTimes};
+
+        /// The table's normal seen by a camera pitched 45° down (pointing to the camera side).
+        const UP: [f64; 3] = [
+            0.0,
+            -std::f64::consts::FRAC_1_SQRT_2,
+            -std::f64::consts::FRAC_1_SQRT_2,
+        ];
+
+        fn det(objects: &[[f64; 3]], normal: Option<[f64; 3]>) -> Detection {
+            // Ids in reverse order of the input, so they differ from the tracks' order.
+            let n = objects.len() as u32;
+            let clusters: Vec<Cluster> = objects
+                .iter()
+                .enumerate()
+                .map(|(k, c)| Cluster {
+                    id: n - 1 - k as u32,
+                    points: 400,
+                    centroid_mm: *c,
+                    axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                    eigenvalues_mm2: [300.0, 200.0, 100.0],
+                    extent_mm: [100.0, 70.0, 60.0],
+                    bbox_px: [0, 0, 1, 1],
+                })
+                .collect();
+            let target = exograsp_core::target::select_target(
+                &clusters,
+                &exograsp_core::config::TargetConfig::default(),
+            );
+            let status = match (normal.is_some(), target.is_some()) {
+                (false, _) => Status::NoPlane,
+                (true, true) => Status::Ok,
+                (true, false) => Status::NoObjects,
+            };
+            Detection {
+                status,
+                reason: None,
+                points: 10_000,
+                plane: normal.map(|normal| PlaneFit {
+                    plane: Plane {
+                        normal,
+                        d_mm: 300.0,
+                    },
+                    inliers: 10_000,
+                    iterations: 10,
+                }),
+                clusters: if normal.is_some() { clusters } else { vec![] },
+                edges: vec![],
+                target,
+                control_state: 90,
+                timing_ms: StageTimes::default(),
+            }
+        }
+
+        fn blind() -> Detection {
+            Detection {
+                status: Status::InvalidFrame,
+                ..det(&[], None)
+            }
+        }
+
+        struct R {
+            mode: VisionMode,
+            cycle: GraspCycle,
+            events: Vec<crate::event::Event>,
+            t: f64,
+        }
+
+        impl R {
+            fn new() -> Self {
+                Self {
+                    mode: VisionMode::new(VisionConfig {
+                        target_rule: VisionTargetRule::Intent,
+                        tau: TauModel::Fixed { tau_mm: 400.0 },
+                        ..VisionConfig::default()
+                    }),
+                    cycle: GraspCycle::new(0.0),
+                    events: Vec::new(),
+                    t: 0.0,
+                }
+            }
+            /// One frame at 10 fps, then ticks to the next frame.
+            fn frame(&mut self, d: &Detection) -> Phase {
+                let mut ctx = StepCtx {
+                    now_s: self.t,
+                    frame: Some((self.t * 10.0).round() as u64),
+                    events: &mut self.events,
+                };
+                self.mode.on_detection(d, true, &mut self.cycle, &mut ctx);
+                for k in 1..10 {
+                    let mut ctx = StepCtx {
+                        now_s: self.t + 0.01 * k as f64,
+                        frame: None,
+                        events: &mut self.events,
+                    };
+                    self.mode.tick(true, &mut self.cycle, &mut ctx);
+                }
+                self.t += 0.1;
+                self.cycle.phase()
+            }
+            fn objects(&mut self, o: &[[f64; 3]]) -> Phase {
+                self.frame(&det(o, Some(UP)))
+            }
+            fn reasons(&self) -> Vec<(Phase, Reason)> {
+                self.events
+                    .iter()
+                    .filter_map(|e| match &e.kind {
+                        crate::event::EventKind::Mode { to, reason, .. } => {
+                            Some((*to, reason.clone()))
+                        }
+                        _ => None,
+                    })
+                    .collect()
+            }
+            /// The end of a grasp as the cycle would do it.
+            fn finish_grasp(&mut self) {
+                let mut ctx = StepCtx {
+                    now_s: self.t,
+                    frame: None,
+                    events: &mut self.events,
+                };
+                self.cycle
+                    .transition(Phase::Holding, Reason::CloseTimeout, &mut ctx);
+                self.cycle
+                    .transition(Phase::Releasing, Reason::ReleaseButton, &mut ctx);
+                self.cycle.transition(Phase::Idle, Reason::Opened, &mut ctx);
+            }
+        }
+
+        /// Approach along the axis at 100 mm/s from `from` down to `to`, mm.
+        fn approach(r: &mut R, from: f64, to: f64) -> Vec<Phase> {
+            let mut z = from;
+            let mut v = Vec::new();
+            while z > to {
+                v.push(r.objects(&[[5.0, -3.0, z]]));
+                z -= 10.0;
+            }
+            v
+        }
+
+        #[test]
+        fn one_object_approach_arms_and_closes_with_the_track() {
+            let mut r = R::new();
+            let phases = approach(&mut r, 700.0, 150.0);
+            let armed_at = phases.iter().position(|p| *p == Phase::Armed).unwrap();
+            // τ = 400 mm: z < 400 from frame 31 (390 mm); the third in-frame arms (frame 33,
+            // 370 mm), as eq. 14 would with one object.
+            assert_eq!(armed_at, 33, "{:?}", r.reasons());
+            let (_, lock) = &r.reasons()[0];
+            let Reason::Intent(IntentReason::Locked {
+                track_id,
+                cluster_id,
+                distance_mm,
+                range_rate_mm_per_s,
+                bearing_deg,
+                ..
+            }) = lock
+            else {
+                panic!("{lock:?}")
+            };
+            assert_eq!(*cluster_id, Some(0));
+            assert!(*distance_mm < 400.0 && *range_rate_mm_per_s < -80.0 && *bearing_deg < 1.0);
+            let tgt = r.mode.target().unwrap();
+            assert_eq!((tgt.track_id, tgt.locked), (Some(*track_id), true));
+            // The hand at the object: hidden (blind frames) — no cancel, the close comes 3 s
+            // after the lock.
+            while r.cycle.phase() == Phase::Armed {
+                r.frame(&blind());
+                assert!(r.t < 10.0);
+            }
+            let (to, why) = r.reasons()[1].clone();
+            assert_eq!(to, Phase::Closing);
+            assert!(
+                matches!(why, Reason::Intent(IntentReason::DelayElapsed { delay_s, track_id: t, .. })
+                    if delay_s == 3.0 && t == *track_id),
+                "{why:?}"
+            );
+            let closing = r.cycle.state().since_s;
+            let armed = r.events[0].time_s;
+            assert!((closing - armed - 3.0).abs() < 1e-9, "{armed} {closing}");
+            // While closing, the held target keeps its track id and its last seen centroid.
+            let held = r.mode.target().unwrap();
+            assert_eq!((held.track_id, held.locked), (Some(*track_id), true));
+            assert_eq!(held.cluster_id, None);
+            assert!(
+                held.centroid_mm[2] >= 150.0 && held.centroid_mm[2] < 200.0,
+                "{held:?}"
+            );
+            assert_eq!(held.distance_mm, held.centroid_mm[2]);
+            // Closing, then the object out of sight for long: nothing cancels or releases.
+            for _ in 0..30 {
+                assert_eq!(r.frame(&det(&[], None)), Phase::Closing);
+            }
+            assert_eq!(r.mode.target().unwrap().track_id, Some(*track_id));
+        }
+
+        #[test]
+        fn the_approached_object_wins_over_a_nearer_one() {
+            let mut r = R::new();
+            // A sits nearer the camera but to the side; B is straight ahead: the camera moves
+            // towards B, so every centroid comes 12 mm nearer per frame, with tremor.
+            let mut k = 0;
+            while r.cycle.phase() != Phase::Closing {
+                let s = 12.0 * k as f64;
+                let tremor = 3.0 * (k as f64 * 2.1).sin();
+                let a = [150.0 + tremor, 80.0, 470.0 - s];
+                let b = [tremor, 2.0, 700.0 - s];
+                let o: Vec<[f64; 3]> = if a[2] > 250.0 { vec![a, b] } else { vec![b] };
+                r.objects(&o);
+                // eq. 14 would take A all along (‖A‖ < ‖B‖ until late).
+                k += 1;
+                assert!(k < 80, "{:?}", r.reasons());
+            }
+            let tgt = r.mode.target().unwrap();
+            assert!(tgt.centroid_mm[0].abs() < 10.0, "locked on B: {tgt:?}");
+            assert_eq!(
+                r.reasons().len(),
+                2,
+                "one lock, one close: {:?}",
+                r.reasons()
+            );
+        }
+
+        #[test]
+        fn withdraw_cancels_and_never_closes() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 300.0);
+            assert_eq!(r.cycle.phase(), Phase::Armed);
+            for _ in 0..3 {
+                r.objects(&[[5.0, -3.0, 300.0]]);
+            }
+            let mut z: f64 = 300.0;
+            for _ in 0..30 {
+                z += 20.0;
+                assert_ne!(r.objects(&[[5.0, -3.0, z]]), Phase::Closing);
+            }
+            let (to, why) = r.reasons()[1].clone();
+            assert_eq!(to, Phase::Idle);
+            assert!(
+                matches!(why, Reason::Intent(IntentReason::Withdrawn { range_rate_mm_per_s, distance_mm, .. })
+                    if range_rate_mm_per_s > 40.0 && distance_mm < 400.0),
+                "{why:?}"
+            );
+        }
+
+        #[test]
+        fn stopping_short_waits_and_going_on_commits() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 280.0);
+            // 5 s still at 280 mm (beyond the commit range): armed, not closing.
+            for _ in 0..50 {
+                assert_eq!(r.objects(&[[5.0, -3.0, 280.0]]), Phase::Armed);
+            }
+            // Going on to the object commits.
+            let mut z: f64 = 280.0;
+            while r.cycle.phase() == Phase::Armed {
+                z -= 15.0;
+                r.objects(&[[5.0, -3.0, z]]);
+                assert!(z > 150.0, "{:?}", r.reasons());
+            }
+            assert_eq!(r.cycle.phase(), Phase::Closing);
+        }
+
+        #[test]
+        fn pass_by_cancels_and_never_closes() {
+            let mut r = R::new();
+            // The hand sweeps sideways at 250 mm/s, 300 mm from a row of objects 250 mm apart.
+            let mut x: f64 = -500.0;
+            while x < 800.0 {
+                let o: Vec<[f64; 3]> = [-250.0, 0.0, 250.0]
+                    .iter()
+                    .map(|p| [p - x, 20.0, 300.0])
+                    .filter(|c| (c[0] / c[2]).abs() < 0.62)
+                    .collect();
+                assert_ne!(r.objects(&o), Phase::Closing, "{:?}", r.reasons());
+                x += 25.0;
+            }
+            for (to, why) in r.reasons() {
+                if to == Phase::Idle {
+                    assert!(
+                        matches!(
+                            why,
+                            Reason::Intent(
+                                IntentReason::PassedBy { .. } | IntentReason::Withdrawn { .. }
+                            )
+                        ),
+                        "{why:?}"
+                    );
+                }
+            }
+        }
+
+        #[test]
+        fn no_new_lock_while_palm_down_or_holding_until_the_hand_moves_away() {
+            let mut r = R::new();
+            approach(&mut r, 700.0, 200.0);
+            while r.cycle.phase() == Phase::Armed {
+                r.frame(&blind());
+            }
+            assert_eq!(r.cycle.phase(), Phase::Closing);
+            // Palm-down: no plane, then the table seen upside down, with something within τ.
+            for _ in 0..20 {
+                assert_ne!(r.frame(&det(&[[0.0, 20.0, 250.0]], None)), Phase::Armed);
+            }
+            r.finish_grasp();
+            let flipped = UP.map(|v| -v);
+            for _ in 0..20 {
+                assert_eq!(
+                    r.frame(&det(&[[0.0, 20.0, 250.0]], Some(flipped))),
+                    Phase::Idle
+                );
+            }
+            // Upright again, the object still at the hand (fixed in the camera frame).
+            for _ in 0..20 {
+                assert_eq!(r.objects(&[[0.0, 10.0, 200.0]]), Phase::Idle);
+            }
+            assert!(r.mode.locked_out());
+            // The hand moves away: the lockout clears; a new approach locks again.
+            let mut z = 200.0;
+            while r.mode.locked_out() {
+                z += 40.0;
+                r.objects(&[[0.0, 10.0, z]]);
+                assert!(z < 800.0);
+            }
+            assert!(z > 400.0, "cleared at {z} mm");
+            let again = approach(&mut r, z, 250.0);
+            assert!(again.contains(&Phase::Armed));
+        }
+
+        #[test]
+        fn eq14_reports_the_track_of_its_target() {
+            let mut mode = VisionMode::new(VisionConfig::default());
+            let mut cycle = GraspCycle::new(0.0);
+            let mut events = Vec::new();
+            let mut ids = Vec::new();
+            for k in 0..5 {
+                let z = 600.0 - 10.0 * k as f64;
+                let d = det(&[[200.0, 0.0, z], [0.0, 0.0, z + 100.0]], Some(UP));
+                let mut ctx = StepCtx {
+                    now_s: k as f64 * 0.1,
+                    frame: Some(k),
+                    events: &mut events,
+                };
+                mode.on_detection(&d, true, &mut cycle, &mut ctx);
+                let t = mode.target().unwrap();
+                assert_eq!(t.cluster_id, Some(1), "eq. 14: the nearest, listed first");
+                assert_eq!(t.distance_mm, z);
+                assert!(!t.locked);
+                ids.push(t.track_id.unwrap());
+            }
+            assert!(ids.iter().all(|&i| i == ids[0]));
+        }
+
+        #[test]
+        fn reasons_serialise_and_the_rule_is_configurable() {
+            let why = Reason::Intent(IntentReason::Withdrawn {
+                track_id: 3,
+                cluster_id: Some(1),
+                distance_mm: 310.0,
+                range_rate_mm_per_s: 95.0,
+                withdraw_mm_per_s: 40.0,
+            });
+            let json = serde_json::to_string(&why).unwrap();
+            assert!(
+                json.contains("\"code\":\"intent\"") && json.contains("\"why\":\"withdrawn\""),
+                "{json}"
+            );
+            assert_eq!(serde_json::from_str::<Reason>(&json).unwrap(), why);
+            let cfg: VisionConfig = toml::from_str(
+                "target_rule = \"intent\"\n[intent]\nmax_bearing_deg = 20.0\n[tracker]\ngate_mm = 50.0\n",
+            )
+            .unwrap();
+            assert_eq!(cfg.target_rule, VisionTargetRule::Intent);
+            assert_eq!(cfg.intent.max_bearing_deg, 20.0);
+            assert_eq!(cfg.tracker.gate_mm, 50.0);
+            assert!(cfg.validate("vision").is_ok());
+            let eq14: VisionConfig = toml::from_str("target_rule = \"eq14\"\n").unwrap();
+            assert_eq!(eq14, VisionConfig::default());
+            assert!(toml::from_str::<VisionConfig>("target_rule = \"nearest\"\n").is_err());
+            for (key, bad) in [
+                ("window_s", "0.0"),
+                ("switch_ratio", "0.5"),
+                ("max_bearing_deg", "91.0"),
+                ("commit_range_mm", "-1.0"),
+            ] {
+                let c: VisionConfig =
+                    toml::from_str(&format!("[intent]\n{key} = {bad}\n")).unwrap();
+                let e = c.validate("vision").unwrap_err().to_string();
+                assert!(e.contains(&format!("vision.intent.{key}")), "{e}");
+            }
+        }
     }
 }

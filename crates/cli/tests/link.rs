@@ -387,7 +387,7 @@ fn a_board_that_dies_mid_close_escalates_with_exit_4() {
     std::fs::write(&script, "0.2,grasp_button,1\n0.4,grasp_button,0\n").unwrap();
     let log = dir.path().join("run.jsonl");
     let run = Command::new(EXE)
-        .args(["run", "--mode", "button", "--actuator"])
+        .args(["run", "--mode", "button", "--arm", "--actuator"])
         .arg(format!("serial:{}", mcu.path))
         .args(["--duration-s", "20", "--quiet", "--script"])
         .arg(&script)

@@ -42,7 +42,11 @@ fn mode_events(log: &[Value]) -> Vec<(f64, String, String)> {
             (
                 v["time_s"].as_f64().unwrap(),
                 v["event"]["to"].as_str().unwrap().to_string(),
-                v["event"]["reason"]["code"].as_str().unwrap().to_string(),
+                // The intent rule's reasons carry their own code in `why`.
+                match v["event"]["reason"]["code"].as_str().unwrap() {
+                    "intent" => v["event"]["reason"]["why"].as_str().unwrap().to_string(),
+                    code => code.to_string(),
+                },
             )
         })
         .collect()
@@ -68,6 +72,22 @@ fn stderr(o: &Output) -> String {
 const SIM: &[&str] = &[
     "run",
     "--source",
+    "sim:approach:banana?protocol=grasp",
+    "--seed",
+    "6",
+    "--sim-size",
+    "160x120",
+    "--set",
+    "cloud.decimation=2",
+    "--arm",
+    "--fast",
+];
+
+/// The paper's approach protocol (the RSR approach, stopping 25–35 cm from the banana, then a
+/// 3 s dwell) with the paper's target rule, eq. 14.
+const SIM_EQ14_APPROACH: &[&str] = &[
+    "run",
+    "--source",
     "sim:approach:banana",
     "--seed",
     "6",
@@ -77,12 +97,19 @@ const SIM: &[&str] = &[
     "cloud.decimation=2",
     "--sim-dwell-s",
     "3",
+    "--target-rule",
+    "eq14",
+    "--arm",
     "--fast",
 ];
 
 fn sim_run(dir: &Path, name: &str, extra: &[&str]) -> (Output, Vec<Value>) {
+    sim_run_with(SIM, dir, name, extra)
+}
+
+fn sim_run_with(sim: &[&str], dir: &Path, name: &str, extra: &[&str]) -> (Output, Vec<Value>) {
     let log = dir.join(name);
-    let mut args: Vec<&str> = SIM.to_vec();
+    let mut args: Vec<&str> = sim.to_vec();
     let log_s = log.to_str().unwrap().to_string();
     args.extend_from_slice(&["--log", &log_s]);
     args.extend_from_slice(extra);
@@ -107,7 +134,7 @@ fn assert_released(log: &[Value]) {
 #[test]
 fn vision_closes_once_after_the_delay_within_tau_and_releases_at_the_end() {
     let dir = tempfile::tempdir().unwrap();
-    let (out, log) = sim_run(dir.path(), "vision.jsonl", &[]);
+    let (out, log) = sim_run_with(SIM_EQ14_APPROACH, dir.path(), "vision.jsonl", &[]);
     assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
     let modes = mode_events(&log);
     let closing: Vec<_> = modes.iter().filter(|m| m.1 == "closing").collect();
@@ -168,6 +195,52 @@ fn vision_closes_once_after_the_delay_within_tau_and_releases_at_the_end() {
     let err = stderr(&out);
     assert!(err.contains("latency frame -> servo command: p50"), "{err}");
     assert!(err.contains("130 processed, 0 dropped"), "{err}");
+}
+
+/// The default target rule (intent) on the paper's whole protocol: one lock on the approached
+/// banana's track, one close after the delay at the object, the hold kept while the camera is
+/// blind through the lift and palm-down, no re-lock, released at the end; every frame record
+/// names the target's track and centroid.
+#[test]
+fn the_whole_protocol_is_grasped_once_and_held_blind() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, log) = sim_run(dir.path(), "grasp.jsonl", &[]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", stderr(&out));
+    let modes = mode_events(&log);
+    let count = |to: &str| modes.iter().filter(|m| m.1 == to).count();
+    assert_eq!((count("armed"), count("closing")), (1, 1), "{modes:?}");
+    assert_eq!(
+        count("releasing"),
+        0,
+        "released by the hand's own end only: {modes:?}"
+    );
+    let frames = of_type(&log, "frame");
+    let locked: Vec<_> = frames
+        .iter()
+        .filter(|f| f["target_locked"] == true)
+        .map(|f| f["target_track_id"].as_u64().expect("a track id"))
+        .collect();
+    assert!(
+        !locked.is_empty() && locked.iter().all(|&t| t == locked[0]),
+        "{locked:?}"
+    );
+    let armed_frame = frames.iter().find(|f| f["phase"] == "armed").unwrap();
+    assert_eq!(armed_frame["truth"]["approached_name"], "banana");
+    assert!(armed_frame["target_centroid_mm"]
+        .as_array()
+        .is_some_and(|c| c.len() == 3));
+    // Holding from the close to the end of the sequence, through the blind palm-down frames.
+    let palm_down: Vec<_> = frames
+        .iter()
+        .filter(|f| f["truth"]["phase"] == "palm_down")
+        .collect();
+    assert!(!palm_down.is_empty());
+    assert!(
+        palm_down.iter().all(|f| f["phase"] == "holding"),
+        "{palm_down:?}"
+    );
+    assert_eq!(of_type(&log, "shutdown")[0]["reason"], "end_of_stream");
+    assert_released(&log);
 }
 
 #[test]
@@ -250,7 +323,11 @@ fn frame_stall_faults_stale_depth_and_releases() {
         &["--stall-after-frames", &stall_after],
     );
     assert_eq!(out.status.code(), Some(3), "faulted run: {}", stderr(&out));
-    let f = faults(&log);
+    // Blind frames at contact are expected (an alert only); the stall is the stale camera.
+    let f: Vec<_> = faults(&log)
+        .into_iter()
+        .filter(|f| f.1 != "invalid_frame")
+        .collect();
     assert!(!f.is_empty() && f[0].1 == "stale_depth", "{f:?}");
     let last_frame_t = of_type(&log, "frame").last().unwrap()["time_s"]
         .as_f64()
@@ -299,6 +376,7 @@ fn button_mode_from_a_script() {
     let log = dir.path().join("b.jsonl");
     let out = run(&[
         "run",
+        "--arm",
         "--mode",
         "button",
         "--script",
@@ -339,6 +417,7 @@ fn force_mode_from_a_script() {
     let log = dir.path().join("f.jsonl");
     let out = run(&[
         "run",
+        "--arm",
         "--mode",
         "force",
         "--script",
@@ -371,6 +450,7 @@ fn recorded_approach_folder_runs_to_the_end_released() {
     let src = format!("dir:{}", frames.display());
     let out = run(&[
         "run",
+        "--arm",
         "--source",
         &src,
         "--fast",
@@ -424,6 +504,7 @@ fn serial_actuator_against_the_virtual_mcu() {
     let act = format!("serial:{pty}");
     let out = run(&[
         "run",
+        "--arm",
         "--mode",
         "button",
         "--actuator",
@@ -470,6 +551,7 @@ fn stop_request_on_stdin_releases_and_flushes() {
     let mut child = Command::new(exe())
         .args([
             "run",
+            "--arm",
             "--mode",
             "button",
             "--script",
@@ -513,6 +595,7 @@ fn signals_release_flush_and_exit_5() {
         let child = Command::new(exe())
             .args([
                 "run",
+                "--arm",
                 "--mode",
                 "button",
                 "--script",
@@ -764,5 +847,37 @@ fn injected_faults_are_logged_and_reacted_to() {
         stderr(&o).contains("--inject melt@1: unknown kind `melt`"),
         "{}",
         stderr(&o)
+    );
+}
+
+/// A run starts disarmed: no lock and no close until an explicit arm (here a script line), and
+/// the arm is taken only once the system is healthy (a valid frame).
+#[test]
+fn runs_start_disarmed_and_arm_only_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let args: Vec<&str> = SIM.iter().copied().filter(|a| *a != "--arm").collect();
+    let (_, log) = sim_run_with(&args, dir.path(), "disarmed.jsonl", &[]);
+    assert!(mode_events(&log).is_empty(), "{:?}", mode_events(&log));
+    let frames = of_type(&log, "frame");
+    // Never armed, never a closing command (the blind frames at the object may still raise a
+    // fault: it stops nothing that moves).
+    assert!(frames.iter().all(|f| f["supervisor"] != "armed"));
+    assert!(frames.iter().all(|f| f["command"].as_u64().unwrap() <= 90));
+    let script = write(dir.path(), "arm.csv", "2.0,arm\n");
+    let script = script.to_str().unwrap().to_string();
+    let (out, log) = sim_run_with(&args, dir.path(), "armed.jsonl", &["--script", &script]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let frames = of_type(&log, "frame");
+    let first_armed = frames
+        .iter()
+        .find(|f| f["supervisor"] == "armed")
+        .expect("armed after the script's arm");
+    assert!(first_armed["time_s"].as_f64().unwrap() >= 2.0 - 1e-9);
+    assert_eq!(
+        mode_events(&log)
+            .iter()
+            .filter(|m| m.1 == "closing")
+            .count(),
+        1
     );
 }

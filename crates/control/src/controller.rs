@@ -363,6 +363,7 @@ impl Controller {
             arm: inputs.commands.arm,
             arm_when_ready: self.start_arm_pending,
             disarm: inputs.commands.disarm,
+            close_range: matches!(&self.mode, Mode::Vision(v) if v.at_close_range()),
         };
         self.supervisor.step(&sup_in, &mut ctx);
         if self.supervisor.state() != SupervisorState::Disarmed || inputs.commands.disarm {

@@ -71,8 +71,11 @@ pub struct IntentConfig {
     /// against a pending grasp, degrees (0..=180). Default 20°.
     pub pass_by_sweep_deg: f64,
     /// A locked object lost at or below this range is taken as hidden by the approaching hand or
-    /// inside the camera's minimum range, and does not count against a pending grasp, mm (≥ 0).
-    /// Default 200 mm (the D415 sees nothing nearer than about 110–160 mm).
+    /// inside the camera's minimum range, and does not count against a pending grasp; invalid
+    /// frames there are an alert, not a stop (the supervisor), mm (≥ 0). Default 300 mm: the
+    /// D415 sees nothing nearer than 0.11–0.2 m (its minimum range by resolution; the simulator's
+    /// default 0.2 m) to the object's near surface, and an object's visible centroid lies up to
+    /// ~100 mm beyond that surface.
     pub contact_range_mm: f64,
     /// Post-grasp lockout: the table counts as seen again only when its normal is within this
     /// angle of the normal at the lock, degrees (0..=180). Default 45° (palm-down flips it).
@@ -94,7 +97,7 @@ impl Default for IntentConfig {
             commit_closing_mm_per_s: 50.0,
             pass_by_bearing_deg: 35.0,
             pass_by_sweep_deg: 20.0,
-            contact_range_mm: 200.0,
+            contact_range_mm: 300.0,
             upright_max_deg: 45.0,
         }
     }

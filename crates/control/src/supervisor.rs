@@ -718,6 +718,11 @@ pub struct SupervisorInputs<'a> {
     pub arm_when_ready: bool,
     /// User action: disarm.
     pub disarm: bool,
+    /// A pending grasp's locked object was last seen within the contact range (the vision
+    /// mode's `intent.contact_range_mm`): the hand is at the object, whose near surface is
+    /// inside the camera's minimum range, so invalid frames are expected in Armed as they are
+    /// in Closing — an alert, not a stop.
+    pub close_range: bool,
 }
 
 impl Default for SupervisorInputs<'_> {
@@ -742,6 +747,7 @@ impl Default for SupervisorInputs<'_> {
             arm: false,
             arm_when_ready: false,
             disarm: false,
+            close_range: false,
         }
     }
 }
@@ -1299,7 +1305,11 @@ impl Supervisor {
                 fault: f,
                 detail: detail.clone(),
             });
-            let r = reaction(f, inp.phase);
+            let r = if f == Fault::InvalidFrame && inp.close_range && inp.phase == Phase::Armed {
+                Reaction::AlertOnly
+            } else {
+                reaction(f, inp.phase)
+            };
             if r.latches() {
                 self.latched.insert(f);
                 if first_latching.is_none() {

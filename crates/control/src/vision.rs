@@ -387,6 +387,16 @@ impl VisionMode {
         &self.intent
     }
 
+    /// The intent rule holds a lock whose object was last seen within
+    /// `intent.contact_range_mm`: the hand is at the object and blind frames are expected.
+    /// Always false with `eq14` (the paper's rule cancels a lost target).
+    pub fn at_close_range(&self) -> bool {
+        self.cfg.target_rule == VisionTargetRule::Intent
+            && self
+                .lock
+                .is_some_and(|l| l.last_range_mm <= self.cfg.intent.contact_range_mm)
+    }
+
     /// The current target: with `eq14`, the last frame's eq. 14 target; with `intent`, the
     /// locked track from arming until the end of the grasp (as of the last
     /// [`VisionMode::decide`] or [`VisionMode::tick`]), else the selected candidate.

@@ -5,12 +5,14 @@
 //! Per sequence (its protocol from the ground truth, `exograsp sim approach --protocol`):
 //!
 //! - **closes**: transitions into Closing. The object a close is *on* is the true object
-//!   nearest to the locked target's centroid in the last frame before the close (its visible
-//!   centroid, else its centre, camera frame), if one is within `identity_gate_mm`; otherwise
-//!   the close is on air.
+//!   nearest to the locked target's centroid in the last frame before the close that showed the
+//!   target (its cluster; the true object's visible centroid, else its centre, camera frame), if
+//!   one is within `identity_gate_mm`; otherwise the close is on air.
 //! - **grasp** (`grasp` sequences): the first close is on the approached object, the glove
-//!   reaches Holding (contact), and the hold ends by the system's release (the hold time) or the
-//!   wearer's, not by a fault — *held to the release*. A hold ended by a fault is *dropped*.
+//!   reaches Holding (contact), is still holding in the last frame the hand holds the object
+//!   (palm-down), and the hold ends by the system's release (the hold time, or the end of the
+//!   sequence, whose last phase is the release) or the wearer's, not by a fault — *held to the
+//!   release*. A hold ended by a fault is *dropped*.
 //! - **unwanted closes**: every close of a `withdraw`, `pass-by` or `rest` sequence; in a
 //!   `grasp` sequence every close after the first, and a first close on another object or air.
 //!   `approach` sequences (which stop short of contact) are scored for neither.
@@ -258,11 +260,7 @@ fn f64_at(v: &Value, key: &str) -> Option<f64> {
 }
 
 fn centroid_of(frame: &Value) -> Option<[f64; 3]> {
-    let c = frame
-        .get("locked_centroid_mm")
-        .filter(|c| !c.is_null())
-        .or_else(|| frame.get("target_centroid_mm"))?
-        .as_array()?;
+    let c = frame.get("target_centroid_mm")?.as_array()?;
     Some([
         c.first()?.as_f64()?,
         c.get(1)?.as_f64()?,
@@ -325,12 +323,14 @@ fn score(
     };
     // What a close at `t` was on: the true object nearest the locked centroid.
     let close_on = |t: f64| -> Option<Option<usize>> {
-        // The locked centroid: the newest frame record at or before the close that has one.
+        // The locked target where it was last seen (its cluster in that frame) at or before
+        // the close: near contact the camera is blind and the target's centroid is the last
+        // seen one, which the true objects' positions of a later frame would not match.
         let f = frames
             .iter()
             .rev()
             .filter(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t + 1e-9))
-            .find(|f| centroid_of(f).is_some())?;
+            .find(|f| centroid_of(f).is_some() && !f["target_cluster_id"].is_null())?;
         let c = centroid_of(f)?;
         let gt = truth_of(f)?;
         let best = gt
@@ -377,8 +377,19 @@ fn score(
     let contact = holding.is_some();
     let hold_end = holding.and_then(|h| after.get(h + 1));
     let released_by_fault = |t: &Transition| t.reason == "safe_state" || t.reason.contains("fault");
-    let held_to_release = hold_end.is_some_and(|t| t.to == "releasing" && !released_by_fault(t));
     let dropped = hold_end.is_some_and(released_by_fault);
+    // Held through the protocol: the glove holding in the last frame the hand is still
+    // holding the object (palm-down, else lift or hold), and the hold not ended by a fault;
+    // the release is the system's (hold time), the wearer's, or the end of the sequence.
+    let last_held_frame = frames.iter().rev().find(|f| {
+        truth_of(f)
+            .and_then(|g| g.sequence.as_ref())
+            .is_some_and(|s| s.held)
+    });
+    let held_to_release = contact
+        && !dropped
+        && last_held_frame.is_some_and(|f| f["phase"] == "holding")
+        && hold_end.is_none_or(|t| t.to == "releasing");
     let grasp_expected = protocol.grasp_expected();
     let grasped = grasp_expected && closed_on_approached && contact && held_to_release;
     let unwanted_closes = match protocol {

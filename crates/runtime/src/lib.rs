@@ -370,6 +370,8 @@ struct LoopState {
     stats: Stats,
     timeline: Timeline,
     last_extent_mm: Option<[f64; 3]>,
+    /// The controller's target's track and the largest extent seen of it, mm.
+    target_extent_mm: Option<(Option<u64>, [f64; 3])>,
     faulted: bool,
     faults_seen: FaultSet,
     /// A termination signal has been received (kept set for the supervisor).
@@ -454,6 +456,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 stats: Stats::default(),
                 timeline: Timeline::new(),
                 last_extent_mm: None,
+                target_extent_mm: None,
                 faulted: false,
                 faults_seen: FaultSet::default(),
                 signal: false,
@@ -738,6 +741,28 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             closure_measured: reading.closure_measured,
         };
         let out = self.controller.step_with(&inputs, &safety, now_s);
+        // What the glove is about to close on: the controller's target's cluster, if this
+        // frame shows it (the intent lock may not be eq. 14's target).
+        // Per track the largest extent seen (near contact the camera sees only part of it).
+        if let (Some(t), Some((det, _))) = (
+            out.state.target,
+            frame.as_ref().and_then(|p| p.detection.as_ref()),
+        ) {
+            let seen = t
+                .cluster_id
+                .and_then(|id| det.clusters.iter().find(|c| c.id == id));
+            if let Some(c) = seen {
+                let e = c.extent_mm;
+                self.st.target_extent_mm = Some(match self.st.target_extent_mm {
+                    Some((track, old)) if t.track_id.is_some() && track == t.track_id => (
+                        track,
+                        [old[0].max(e[0]), old[1].max(e[1]), old[2].max(e[2])],
+                    ),
+                    _ => (t.track_id, e),
+                });
+                self.st.last_extent_mm = self.st.target_extent_mm.map(|(_, e)| e);
+            }
+        }
         for ev in &out.events {
             if let EventKind::Mode { to, .. } = ev.kind {
                 match to {
@@ -822,6 +847,8 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             .and_then(|p| p.detection.as_ref().map(|d| (p, d)))
         {
             let number = p.delivered.frame.frame.frame_number;
+            // The controller's target (eq. 14's, or the intent rule's lock), else the detector's.
+            let target = out.state.target.as_ref();
             self.st.stats.frame(
                 now_s,
                 latency_ms.unwrap_or(0.0),
@@ -843,8 +870,12 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 "time_s": now_s,
                 "frame": number,
                 "status": det.status,
-                "target_cluster_id": det.target.map(|t| t.id),
-                "target_centroid_mm": det.target.map(|t| t.centroid_mm),
+                "target_track_id": target.and_then(|t| t.track_id),
+                "target_cluster_id": target.map_or(det.target.map(|t| t.id), |t| t.cluster_id),
+                "target_centroid_mm": target.map_or(det.target.map(|t| t.centroid_mm), |t| {
+                    Some(t.centroid_mm)
+                }),
+                "target_locked": target.is_some_and(|t| t.locked),
                 "target_distance_mm": out.state.target_distance_mm,
                 "tau_mm": out.state.tau_mm,
                 "phase": phase_name(out.state.mode.phase),

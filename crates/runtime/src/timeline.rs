@@ -135,6 +135,17 @@ fn mode_text(from: Phase, to: Phase, reason: &Reason, v: &StepView) -> Option<St
             v.delay_s,
             v.truth.as_deref().unwrap_or("")
         ),
+        (
+            Phase::Armed,
+            Reason::Intent(r @ exograsp_control::intent::IntentReason::Locked { .. }),
+        ) => {
+            format!(
+                "target locked: {} — closing in {:.1} s{}",
+                r.to_string().trim_start_matches("locked "),
+                v.delay_s,
+                v.truth.as_deref().unwrap_or("")
+            )
+        }
         (Phase::Idle, r) if from == Phase::Armed => format!("cancelled: {}", reason_text(r)),
         (Phase::Closing, r) => format!(
             "closing: {} (servo {}){}",

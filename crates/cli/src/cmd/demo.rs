@@ -1,12 +1,13 @@
-//! `exograsp demo`: the README's main command — a closed-loop run of the vision mode on an
-//! approach sequence rendered live by the simulator, with the simulated glove, in simulated time
+//! `exograsp demo`: the README's main command — a closed-loop run of the vision mode on the
+//! paper's whole protocol rendered live by the simulator (reach to contact, hold 3 s, lift while
+//! pronating 180°, hold palm-down 3 s, release), with the simulated glove, in simulated time
 //! (finishes in seconds; the same timeline every run). Prints a short timeline: approach, target
 //! locked, delay, closing, holding, release.
 //!
 //! It is `exograsp run` with fixed settings:
-//! `exograsp run --source sim:approach:banana --seed 6 --sim-size 320x240 --sim-dwell-s 5
-//!  --set cloud.decimation=3 --hold-s 2 --fast` (decimation 3 at 320×240 keeps the point density
-//! of the default 6 at 640×480).
+//! `exograsp run --source 'sim:approach:banana?protocol=grasp&seed=6&size=320x240'
+//!  --set cloud.decimation=3 --hold-s 6 --fast` (decimation 3 at 320×240 keeps the point density
+//! of the default 6 at 640×480; the target rule is the default, `intent`).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -53,19 +54,19 @@ fn prepared(a: &Args) -> anyhow::Result<Prepared> {
     let sim = SimSpec {
         object: a.object.clone(),
         seed: a.seed,
-        frames: 100,
         fps: 10.0,
         width: 320,
         height: 240,
-        dwell_s: 5.0,
         min_target_px: exograsp_sim::min_target_px(&detect),
+        protocol: exograsp_sim::Protocol::Grasp,
         ..SimSpec::default()
     };
     let mut controller = ControllerConfig {
         start_armed: true,
-        ..ControllerConfig::default()
+        ..super::run::controller_config(None, None)?
     };
-    controller.cycle.hold_time_s = Some(2.0);
+    // The wearer holds 3 s, lifts and pronates (~1 s), holds palm-down; the system releases.
+    controller.cycle.hold_time_s = Some(6.0);
     let options = RunOptions {
         controller,
         detect,
@@ -93,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let mut o = stdout.lock();
         writeln!(
             o,
-            "exograsp demo: vision mode, {} approach (simulated D415 at 10 fps, seed {}), \
+            "exograsp demo: vision mode, {} grasp, the paper's whole protocol (simulated D415 at 10 fps, seed {}), \
              simulated glove, {} time",
             args.object,
             args.seed,
@@ -118,7 +119,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         &mut stats,
     )?;
     let open = outcome.released.as_ref().is_ok_and(|r| r.open);
-    println!(
+    writeln!(
+        stdout.lock(),
         "summary: {} grasp{} started, glove {} at the end, {} frames processed{}",
         outcome.closes,
         if outcome.closes == 1 { "" } else { "s" },
@@ -129,6 +131,6 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         } else {
             ""
         }
-    );
+    )?;
     super::run::finish(&outcome)
 }

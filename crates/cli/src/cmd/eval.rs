@@ -49,10 +49,13 @@ pub struct GraspArgs {
     /// Controller parameters (TOML, as for `exograsp run --control`).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
-    /// The system releases after holding this long, s (the protocol: hold 3 s, lift and
-    /// pronate ~1 s, hold palm-down 3 s).
-    #[arg(long, default_value_t = 7.0, value_name = "S")]
-    pub hold_s: f64,
+    /// The vision mode's target rule, as for `exograsp run` (default `intent`).
+    #[arg(long, value_enum, value_name = "RULE")]
+    pub target_rule: Option<crate::cmd::run::TargetRule>,
+    /// The system releases after holding this long, s (default: at the end of each sequence,
+    /// whose last phase is the protocol's release).
+    #[arg(long, value_name = "S")]
+    pub hold_s: Option<f64>,
     /// A close is on the true object nearest the locked centroid within this distance, mm.
     #[arg(long, default_value_t = 100.0, value_name = "MM")]
     pub identity_gate_mm: f64,
@@ -170,7 +173,6 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
 }
 
 fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
-    use exograsp_control::ControllerConfig;
     use exograsp_eval::grasp::{evaluate_grasp, sequence_dirs, GraspEvalConfig};
     if let (Some(p), false) = (&a.json, a.overwrite) {
         anyhow::ensure!(
@@ -179,29 +181,24 @@ fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
             p.display()
         );
     }
-    anyhow::ensure!(
-        a.hold_s.is_finite() && a.hold_s > 0.0,
-        "--hold-s: expected a number of seconds > 0, got {}",
-        a.hold_s
-    );
+    if let Some(h) = a.hold_s {
+        anyhow::ensure!(
+            h.is_finite() && h > 0.0,
+            "--hold-s: expected a number of seconds > 0, got {h}"
+        );
+    }
     anyhow::ensure!(
         a.identity_gate_mm.is_finite() && a.identity_gate_mm > 0.0,
         "--identity-gate-mm: expected a distance > 0, got {}",
         a.identity_gate_mm
     );
     let detect = crate::cmd::detect::load_config(a.config.as_deref(), &a.set)?;
-    let mut controller = match &a.control {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading --control {}", p.display()))?;
-            ControllerConfig::from_toml_str(&text)
-                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?
-        }
-        None => ControllerConfig::default(),
-    };
+    let mut controller = crate::cmd::run::controller_config(a.control.as_deref(), a.target_rule)?;
     // Unattended: armed as soon as the system is healthy, released by the hold time.
     controller.start_armed = true;
-    controller.cycle.hold_time_s = Some(a.hold_s);
+    if a.hold_s.is_some() {
+        controller.cycle.hold_time_s = a.hold_s;
+    }
     let dirs = sequence_dirs(&a.sets)?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)

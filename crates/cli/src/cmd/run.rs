@@ -51,6 +51,54 @@ pub enum Mode {
     Button,
 }
 
+/// The vision mode's target rule on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TargetRule {
+    /// The paper's eq. 14: each frame's target nearest the camera / optical axis.
+    Eq14,
+    /// The object the hand is closing on over time (tracked clusters; departs from the paper).
+    Intent,
+}
+
+/// The controller configuration of `--control FILE` (defaults without one), with the target
+/// rule: `--target-rule` if given, else the file's `vision.target_rule`, else `intent` (the
+/// run loop's default: measured better than eq. 14 on the whole protocol, README). Both given
+/// is an error naming both.
+pub(crate) fn controller_config(
+    control: Option<&std::path::Path>,
+    rule: Option<TargetRule>,
+) -> anyhow::Result<ControllerConfig> {
+    let (mut cfg, file_sets_rule) = match control {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading --control {}", p.display()))?;
+            let cfg = ControllerConfig::from_toml_str(&text)
+                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
+            let doc: toml::Table = toml::from_str(&text)
+                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
+            let sets = doc
+                .get("vision")
+                .and_then(|v| v.as_table())
+                .is_some_and(|t| t.contains_key("target_rule"));
+            anyhow::ensure!(
+                !(sets && rule.is_some()),
+                "--target-rule and vision.target_rule (--control {}) both choose the target \
+                 rule; give it in one place",
+                p.display()
+            );
+            (cfg, sets)
+        }
+        None => (ControllerConfig::default(), false),
+    };
+    if !file_sets_rule {
+        cfg.vision.target_rule = match rule.unwrap_or(TargetRule::Intent) {
+            TargetRule::Eq14 => exograsp_control::vision::VisionTargetRule::Eq14,
+            TargetRule::Intent => exograsp_control::vision::VisionTargetRule::Intent,
+        };
+    }
+    Ok(cfg)
+}
+
 /// Arguments of `exograsp run`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
@@ -79,6 +127,11 @@ pub struct Args {
     /// supervisor, …).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
+    /// The vision mode's target rule: `intent` (default: the object the hand is closing on,
+    /// tracked over time) or `eq14` (the paper's per-frame rule); `vision.target_rule` in
+    /// --control sets it too.
+    #[arg(long, value_enum, value_name = "RULE")]
+    pub target_rule: Option<TargetRule>,
     /// Scripted inputs (CSV `time_s,event[,value]`: grasp_button, release_button, fsr_adc,
     /// force_n, estop, arm, disarm, release).
     #[arg(long, value_name = "FILE")]
@@ -112,8 +165,13 @@ pub struct Args {
     /// a release command or the end of the run).
     #[arg(long, value_name = "S")]
     pub hold_s: Option<f64>,
-    /// Start disarmed (arm with a script `arm` line or `a` on stdin); default: armed at start.
+    /// Arm as soon as the system is healthy (a valid frame in the vision mode, a live actuator
+    /// heartbeat, the FSR in range), for unattended runs. Default: start disarmed; arm with `a`
+    /// on stdin (--stdin) or a script `arm` line.
     #[arg(long)]
+    pub arm: bool,
+    /// Start disarmed: the default (kept for older scripts).
+    #[arg(long, hide = true, conflicts_with = "arm")]
     pub start_disarmed: bool,
     /// Inject a fault (repeatable): `KIND@WHEN[+DURATION][=VALUE]`, KIND one of freeze,
     /// repeat, back, blank, constant, stall, fsr, heartbeat, actuator; WHEN a time in s or a
@@ -234,22 +292,14 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
     check_positive("--depth-unit", a.depth_unit)?;
     a.rerun.check_available()?;
     let detect = super::detect::load_config(a.config.as_deref(), &a.set)?;
-    let mut controller = match &a.control {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading --control {}", p.display()))?;
-            ControllerConfig::from_toml_str(&text)
-                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?
-        }
-        None => ControllerConfig::default(),
-    };
+    let mut controller = controller_config(a.control.as_deref(), a.target_rule)?;
     apply_control_law(&mut controller, &detect, a)?;
     controller.mode = match a.mode {
         Mode::Vision => ModeKind::Vision,
         Mode::Force => ModeKind::Force,
         Mode::Button => ModeKind::Button,
     };
-    controller.start_armed = !a.start_disarmed;
+    controller.start_armed = a.arm;
     if a.hold_s.is_some() {
         controller.cycle.hold_time_s = a.hold_s;
     }

@@ -166,6 +166,7 @@ impl IntentConfig {
         ] {
             check(within(v, 0.0, hi), &f(n), expected, v)?;
         }
+
         check(
             finite_nonneg(self.min_approach_mm),
             &f("min_approach_mm"),

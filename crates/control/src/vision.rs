@@ -123,6 +123,11 @@ struct Lock {
     last_distance_mm: f64,
     last_range_rate_mm_per_s: f64,
     frames_missing: u32,
+    /// While the locked object is hidden: an object seen ahead (near the optical axis) farther
+    /// than it was — the hand has moved back from it (a large object that filled the view).
+    ahead_farther: bool,
+    /// When the locked object was last seen, s.
+    last_seen_s: f64,
 }
 
 /// Parameters of the vision mode.
@@ -565,9 +570,32 @@ impl VisionMode {
             })
         };
         let Some(e) = evidence.filter(|e| e.visible) else {
+            // Hidden. The nearest object now seen ahead (within the lock's bearing limit): if it
+            // is farther than the locked one was, the hand has moved back from it — a large
+            // object that filled the view comes back into range as the hand withdraws.
+            let ahead_mm = self
+                .tracker
+                .tracks()
+                .iter()
+                .filter(|t| t.cluster_id.is_some() && t.track_id != lock.track_id)
+                .filter(|t| crate::intent::bearing_deg(t.centroid_mm) <= ic.max_bearing_deg)
+                .map(|t| crate::track::norm(t.centroid_mm))
+                .fold(f64::INFINITY, f64::min);
             let l = self.lock.as_mut()?;
             l.frames_missing = l.frames_missing.saturating_add(1);
+            l.ahead_farther =
+                ahead_mm.is_finite() && ahead_mm > l.last_range_mm + ic.min_approach_mm;
             let l = *l;
+            if l.ahead_farther {
+                return Some(IntentReason::Withdrawn {
+                    track_id: l.track_id,
+                    cluster_id: None,
+                    distance_mm: ahead_mm,
+                    range_rate_mm_per_s: (ahead_mm - l.last_range_mm)
+                        / (self.frame_time_s - l.last_seen_s).max(1e-3),
+                    withdraw_mm_per_s: ic.withdraw_mm_per_s,
+                });
+            }
             return lost(&l);
         };
         let distance_mm = self.gated(e.centroid_mm);
@@ -575,6 +603,8 @@ impl VisionMode {
         self.tau_mm = tau_mm;
         if let Some(l) = self.lock.as_mut() {
             l.frames_missing = 0;
+            l.ahead_farther = false;
+            l.last_seen_s = self.frame_time_s;
             l.last_range_mm = e.range_mm;
             l.last_distance_mm = distance_mm;
             l.last_range_rate_mm_per_s = e.range_rate_mm_per_s;
@@ -656,6 +686,8 @@ impl VisionMode {
                                 last_distance_mm: distance_mm,
                                 last_range_rate_mm_per_s: e.range_rate_mm_per_s,
                                 frames_missing: 0,
+                                ahead_farther: false,
+                                last_seen_s: self.frame_time_s,
                             });
                             let reason = IntentReason::Locked {
                                 track_id: e.track_id,
@@ -810,7 +842,10 @@ impl VisionMode {
             if self.cfg.target_rule == VisionTargetRule::Intent
                 && self.lock.is_some_and(|l| {
                     l.last_range_mm > ic.commit_range_mm
-                        && l.last_range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+                        && (l.last_range_rate_mm_per_s > -ic.commit_closing_mm_per_s
+                            // Hidden, and the view ahead farther than it was: the closing
+                            // speed seen before is stale, the hand has moved back.
+                            || l.ahead_farther)
                 })
             {
                 // The hand has stopped short of the locked object (or is moving away): the close

@@ -4,10 +4,12 @@
 //!
 //! Per sequence (its protocol from the ground truth, `exograsp sim approach --protocol`):
 //!
-//! - **closes**: transitions into Closing. The object a close is *on* is the true object
-//!   nearest to the locked target's centroid in the last frame before the close that showed the
-//!   target (its cluster; the true object's visible centroid, else its centre, camera frame), if
-//!   one is within `identity_gate_mm`; otherwise the close is on air.
+//! - **closes**: transitions into Closing. A close is *on* an object when the grasp was locked on
+//!   it — the true object nearest to the locked target's centroid (its visible centroid, else its
+//!   centre, camera frame; within `identity_gate_mm`) in the first frame of the lock that shows
+//!   the target (the paper's rule, which has no lock: the last frame before the close that
+//!   shows it); no true object there: on air. (The hand goes where the sequence takes it: to the
+//!   approached object in a `grasp` sequence.)
 //! - **grasp** (`grasp` sequences): the first close is on the approached object, the glove
 //!   reaches Holding (contact), is still holding in the last frame the hand holds the object
 //!   (palm-down), and the hold ends by the system's release (the hold time, or the end of the
@@ -248,10 +250,16 @@ pub fn evaluate_sequence(dir: &Path, cfg: &GraspEvalConfig) -> Result<SequenceOu
         Ok(())
     };
     run(&mut sinks).map_err(|e| set_error(dir, format!("{e:#}")))?;
-    let name = dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    // `SET/seq_NNN_OBJECT`: sequences of several sets keep apart.
+    let part = |p: Option<&Path>| {
+        p.and_then(Path::file_name)
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let name = match part(dir.parent()) {
+        set if set.is_empty() => part(Some(dir)),
+        set => format!("{set}/{}", part(Some(dir))),
+    };
     Ok(score(name, &truths, &records.0, cfg.identity_gate_mm))
 }
 
@@ -321,20 +329,11 @@ fn score(
             .and_then(|g| g.sequence.as_ref())
             .map(|s| s.camera_to_object_mm)
     };
-    // What a close at `t` was on: the true object nearest the locked centroid.
-    let close_on = |t: f64| -> Option<Option<usize>> {
-        // The locked target where it was last seen (its cluster in that frame) at or before
-        // the close: near contact the camera is blind and the target's centroid is the last
-        // seen one, which the true objects' positions of a later frame would not match.
-        let f = frames
-            .iter()
-            .rev()
-            .filter(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t + 1e-9))
-            .find(|f| centroid_of(f).is_some() && !f["target_cluster_id"].is_null())?;
+    // The true object nearest a frame's target centroid, within the gate.
+    let object_at = |f: &Value| -> Option<usize> {
         let c = centroid_of(f)?;
         let gt = truth_of(f)?;
-        let best = gt
-            .objects
+        gt.objects
             .iter()
             .map(|o| {
                 let p = o.visible_centroid_mm.unwrap_or(o.centre_mm);
@@ -342,8 +341,29 @@ fn score(
                     ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt();
                 (o.index, d)
             })
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        Some(best.filter(|&(_, d)| d <= gate_mm).map(|(k, _)| k))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|&(_, d)| d <= gate_mm)
+            .map(|(k, _)| k)
+    };
+    // What a close at `t` was on: the object the grasp was locked on (the true object at the
+    // locked target's centroid in the first frame of the lock that shows it — near contact the
+    // camera is blind, and a tracker may follow other points there).
+    let close_on = |t_lock: f64, t_close: f64| -> Option<Option<usize>> {
+        let locked = frames
+            .iter()
+            .filter(|f| {
+                f64_at(f, "time_s").is_some_and(|ft| ft >= t_lock - 1e-9 && ft <= t_close + 1e-9)
+            })
+            .find(|f| f["target_locked"] == true && !f["target_cluster_id"].is_null())
+            .or_else(|| {
+                // The paper's rule has no lock: its target where last seen before the close.
+                frames
+                    .iter()
+                    .rev()
+                    .filter(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t_close + 1e-9))
+                    .find(|f| centroid_of(f).is_some() && !f["target_cluster_id"].is_null())
+            })?;
+        Some(object_at(locked))
     };
     let locks = transitions.iter().filter(|t| t.to == "armed").count() as u32;
     let cancels = transitions
@@ -359,7 +379,15 @@ fn score(
     let closes = close_idx.len() as u32;
     let first_lock = transitions.iter().find(|t| t.to == "armed");
     let first_close = close_idx.first().map(|&i| &transitions[i]);
-    let first_on = first_close.map(|t| close_on(t.time_s).flatten());
+    let first_on = first_close.map(|c| {
+        let t_lock = transitions
+            .iter()
+            .filter(|t| t.to == "armed" && t.time_s <= c.time_s + 1e-9)
+            .map(|t| t.time_s)
+            .next_back()
+            .unwrap_or(c.time_s);
+        close_on(t_lock, c.time_s).flatten()
+    });
     let closed_on_approached = matches!((first_on, approached), (Some(Some(k)), Some(a)) if k == a);
     let first_close_on = first_on.map(|on| match on {
         Some(k) => truths[0]

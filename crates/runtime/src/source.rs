@@ -290,6 +290,9 @@ impl SourceSpec {
             spec: self.clone(),
             offset: 0,
             next_number: 0,
+            time_offset_s: 0.0,
+            last_timestamp_s: None,
+            new_pass: false,
         });
         Ok(feed)
     }
@@ -504,11 +507,17 @@ enum FeedInner {
     Sim(Box<SimSource>),
 }
 
-/// A looping feed's state: what to reopen, and the frame-number offset of this pass.
+/// A looping feed's state: what to reopen, and the frame-number and time offsets of this pass.
 struct Looping {
     spec: SourceSpec,
     offset: u64,
     next_number: u64,
+    /// Added to this pass's source timestamps, s.
+    time_offset_s: f64,
+    /// The last timestamp handed on (offset applied), s.
+    last_timestamp_s: Option<f64>,
+    /// A new pass has started: its first frame sets `time_offset_s`.
+    new_pass: bool,
 }
 
 /// A source with its playback schedule: frame n is due at n/fps, or at its own timestamp
@@ -550,8 +559,11 @@ impl Feed {
         let (mut frame, mut truth) = self.read()?;
         if frame.is_none() {
             if let Some(l) = &mut self.looping {
-                // The end of a pass: the next one numbers on from the last frame's number.
+                // The end of a pass: the next one numbers on from the last frame's number, and
+                // its clock goes on from the last frame's time (a healthy stream never goes
+                // back in time).
                 l.offset = l.next_number;
+                l.new_pass = true;
                 self.inner = l.spec.open_inner(self.fps)?;
                 (frame, truth) = self.read()?;
             }
@@ -562,6 +574,15 @@ impl Feed {
         if let Some(l) = &mut self.looping {
             frame.frame_number += l.offset;
             l.next_number = l.next_number.max(frame.frame_number + 1);
+            if l.new_pass {
+                l.new_pass = false;
+                let step = self.fps.map_or(0.0, |f| 1.0 / f);
+                if let Some(last) = l.last_timestamp_s {
+                    l.time_offset_s = last + step - frame.timestamp_s;
+                }
+            }
+            frame.timestamp_s += l.time_offset_s;
+            l.last_timestamp_s = Some(frame.timestamp_s);
         }
         let due_s = match self.fps {
             Some(fps) => n as f64 / fps,
@@ -671,13 +692,23 @@ mod tests {
             ..SimSpec::default()
         });
         let mut feed = spec.open_feed_looping(None).unwrap();
-        let got: Vec<(u64, f64)> = (0..5)
+        let got: Vec<(u64, f64, f64)> = (0..5)
             .map(|_| {
                 let f = feed.next_frame().unwrap().unwrap();
-                (f.frame.frame_number, f.due_s)
+                (f.frame.frame_number, f.due_s, f.frame.timestamp_s)
             })
             .collect();
-        assert_eq!(got, vec![(0, 0.0), (1, 0.1), (2, 0.2), (3, 0.3), (4, 0.4)]);
+        let numbers: Vec<(u64, f64)> = got.iter().map(|g| (g.0, g.1)).collect();
+        assert_eq!(
+            numbers,
+            vec![(0, 0.0), (1, 0.1), (2, 0.2), (3, 0.3), (4, 0.4)]
+        );
+        // The source clock goes on across passes, one frame period at a time.
+        let times: Vec<f64> = got.iter().map(|g| g.2).collect();
+        assert!(
+            times.windows(2).all(|w| (w[1] - w[0] - 0.1).abs() < 1e-9),
+            "{times:?}"
+        );
         // A recording plays at its own timestamps unless given a rate: in a loop it needs one.
         let bag = concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -687,9 +718,17 @@ mod tests {
         let e = spec.open_feed_looping(None).err().expect("refused");
         assert!(e.to_string().contains("needs a fixed rate (--fps)"), "{e}");
         let mut feed = spec.open_feed_looping(Some(30.0)).unwrap();
-        let numbers: Vec<u64> = (0..12)
-            .map(|_| feed.next_frame().unwrap().unwrap().frame.frame_number)
+        let frames: Vec<(u64, f64)> = (0..12)
+            .map(|_| {
+                let f = feed.next_frame().unwrap().unwrap().frame;
+                (f.frame_number, f.timestamp_s)
+            })
             .collect();
-        assert!(numbers.windows(2).all(|w| w[1] > w[0]), "{numbers:?}");
+        assert!(
+            frames
+                .windows(2)
+                .all(|w| w[1].0 > w[0].0 && w[1].1 > w[0].1),
+            "{frames:?}"
+        );
     }
 }

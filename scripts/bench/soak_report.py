@@ -47,9 +47,16 @@ def main(log_path, rss_path):
         warm = [r for r in rss if r[0] >= 300] or rss
         t0, k0 = warm[0]
         t1, k1 = warm[-1]
-        slope = (k1 - k0) / max(1, t1 - t0) * 60
-        print(f"RSS: {rss[0][1]} KiB at {rss[0][0]} s, {k0} KiB after warm-up ({t0} s), "
-              f"{k1} KiB at the end ({t1} s): {slope:+.1f} KiB/min, max {max(k for _, k in rss)} KiB")
+        # Least-squares slope over every sample after warm-up (single samples swing by a frame
+        # buffer or two as frames are allocated and freed).
+        n = len(warm)
+        mt = sum(t for t, _ in warm) / n
+        mk = sum(k for _, k in warm) / n
+        var = sum((t - mt) ** 2 for t, _ in warm)
+        slope = (sum((t - mt) * (k - mk) for t, k in warm) / var * 60) if var > 0 else 0.0
+        ks = [k for _, k in warm]
+        print(f"RSS: {rss[0][1]} KiB at {rss[0][0]} s; after warm-up ({t0}-{t1} s, {n} samples) "
+              f"{min(ks)}-{max(ks)} KiB, mean {mk:.0f} KiB, fitted slope {slope:+.1f} KiB/min")
     print(f"injections: {len(injects)}; supervisor faults: {len(faults)}")
     by_kind = {}
     for t, kind in injects:

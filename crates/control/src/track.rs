@@ -14,7 +14,8 @@
 //!    constant-velocity prediction already follows the camera).
 //! 3. **Association**: global nearest neighbour (Hungarian algorithm) on centroid distance, with
 //!    a gate `gate_mm + gate_mm_per_s · Δt` that grows with the time since the track was last
-//!    seen.
+//!    seen. A merged track never takes its host's cluster from it (the host does, when it gates
+//!    it).
 //! 4. **Merges**: a confirmed track left without a cluster whose prediction falls inside the gate
 //!    of a cluster taken by another track, that cluster's centroid having moved from the other
 //!    track's prediction towards this one's (by ≥ 20 % of their separation and ≥ 10 mm), has
@@ -31,8 +32,8 @@
 //!    point count within 1.6× of the previous one's), since a merge, split or partial view moves the centroid
 //!    without motion.
 //! 7. **Coasting**: an unmatched track coasts on its prediction for up to `coast_frames` frames
-//!    before it is dropped (tentative tracks, seen fewer than `confirm_frames` times, are dropped
-//!    at their first miss).
+//!    before it is dropped (tentative tracks, seen fewer than `confirm_frames` times, for up to
+//!    `tentative_coast_frames`).
 //!
 //! Pure: no clocks — the caller passes each frame's time.
 
@@ -58,6 +59,10 @@ pub struct TrackerConfig {
     /// Frames a track coasts on its prediction without a cluster before it is dropped (0..=100).
     /// Default 5.
     pub coast_frames: u32,
+    /// Frames a tentative track (seen fewer than `confirm_frames` times) coasts before it is
+    /// dropped (0..=100). Default 1: an object seen once and missed in the next frame keeps its
+    /// track, so that a nearby track that lost its own cluster does not take it.
+    pub tentative_coast_frames: u32,
     /// Frames a track must be seen before it is confirmed (1..=32). Default 2.
     pub confirm_frames: u32,
     /// Gain of the velocity update, 0 < g ≤ 1 (1 = the last frame's displacement). Default 0.5.
@@ -76,6 +81,7 @@ impl Default for TrackerConfig {
             gate_mm: 60.0,
             gate_mm_per_s: 400.0,
             coast_frames: 5,
+            tentative_coast_frames: 1,
             confirm_frames: 2,
             velocity_gain: 0.5,
             history_s: 2.0,
@@ -105,6 +111,12 @@ impl TrackerConfig {
             &f("coast_frames"),
             "an integer in 0..=100",
             self.coast_frames,
+        )?;
+        check(
+            self.tentative_coast_frames <= 100,
+            &f("tentative_coast_frames"),
+            "an integer in 0..=100",
+            self.tentative_coast_frames,
         )?;
         check(
             (1..=32).contains(&self.confirm_frames),
@@ -336,7 +348,9 @@ impl Tracker {
         let common = self.common_motion_mm;
 
         // 3. Association of every track (merged ones included, so that a split can give their
-        //    cluster back).
+        //    cluster back) — except that a merged track never takes its host's cluster from it:
+        //    when a merged track won the cluster its host, left without one, also gates, the host
+        //    takes it (the merged track stays merged at its offset, step 4).
         let all: Vec<usize> = (0..self.tracks.len()).collect();
         let gates: Vec<f64> = all
             .iter()
@@ -348,6 +362,21 @@ impl Tracker {
         for &(ti, ci) in &pairs {
             cluster_of[ti] = Some(ci);
             owner[ci] = Some(ti);
+        }
+        for ti in 0..self.tracks.len() {
+            let (Some(host_id), Some(ci)) = (self.tracks[ti].merged_into, cluster_of[ti]) else {
+                continue;
+            };
+            let Some(hi) = self.tracks.iter().position(|t| t.track_id == host_id) else {
+                continue;
+            };
+            let host_gates =
+                dist(add(predicted[hi], common), clusters[ci].centroid_mm) <= gates[hi];
+            if cluster_of[hi].is_none() && host_gates {
+                cluster_of[hi] = Some(ci);
+                cluster_of[ti] = None;
+                owner[ci] = Some(hi);
+            }
         }
 
         // 4. Merges: a confirmed track without a cluster inside the gate of a taken cluster.
@@ -463,8 +492,14 @@ impl Tracker {
             }
         }
         let cfg = &self.cfg;
-        self.tracks
-            .retain(|t| t.misses == 0 || (t.confirmed(cfg) && t.misses <= cfg.coast_frames));
+        self.tracks.retain(|t| {
+            let coast = if t.confirmed(cfg) {
+                cfg.coast_frames
+            } else {
+                cfg.tentative_coast_frames
+            };
+            t.misses <= coast
+        });
         // A merged track lives only as long as its host does.
         let alive: Vec<u64> = self.tracks.iter().map(|t| t.track_id).collect();
         for t in &mut self.tracks {
@@ -834,6 +869,73 @@ mod tests {
         tr.update(&det(&[far, near], &[0, 1]), 0.5);
         assert_eq!(track_at(&tr, near), Some(id));
         assert!(track_at(&tr, far).is_some_and(|f| f != id));
+    }
+
+    #[test]
+    fn a_new_object_missed_once_keeps_its_cluster_from_a_track_that_lost_its_own() {
+        // A is followed for a while; B appears 120 mm away, is missed in the next frame, and is
+        // seen again when A is missed: A's grown gate (60 + 400·0.2 = 140 mm) reaches B, but B's
+        // own tentative track is nearer.
+        let mut tr = Tracker::new(TrackerConfig::default());
+        let a = [0.0, 0.0, 300.0];
+        let b = [40.0, 105.0, 250.0];
+        for k in 0..10 {
+            tr.update(&det(&[a], &[0]), k as f64 * 0.1);
+        }
+        let ia = track_at(&tr, a).unwrap();
+        tr.update(&det(&[a, b], &[0, 1]), 1.0);
+        let ib = track_at(&tr, b).unwrap();
+        tr.update(&det(&[a], &[0]), 1.1);
+        assert_eq!(tr.track(ib).map(|t| t.misses), Some(1), "B coasts one frame");
+        tr.update(&det(&[b], &[0]), 1.3);
+        assert_eq!(track_at(&tr, b), Some(ib));
+        assert_eq!(tr.track(ia).map(|t| t.cluster_id), Some(None), "A coasts");
+        // With the old rule (tentative tracks dropped at their first miss) A takes B's cluster.
+        let mut tr = Tracker::new(TrackerConfig {
+            tentative_coast_frames: 0,
+            ..TrackerConfig::default()
+        });
+        for k in 0..10 {
+            tr.update(&det(&[a], &[0]), k as f64 * 0.1);
+        }
+        let ia = track_at(&tr, a).unwrap();
+        tr.update(&det(&[a, b], &[0, 1]), 1.0);
+        tr.update(&det(&[a], &[0]), 1.1);
+        tr.update(&det(&[b], &[0]), 1.3);
+        assert_eq!(track_at(&tr, b), Some(ia));
+    }
+
+    #[test]
+    fn a_merged_track_never_takes_its_hosts_cluster() {
+        // A and B merge; then B's object is missed for a frame while A's cluster is alone, and
+        // the merged cluster comes back nearer to B's coasting prediction than to A's: A keeps
+        // it, B stays merged at its offset, and the split gives each its own again.
+        let mut tr = Tracker::new(TrackerConfig::default());
+        let a = [-60.0, 0.0, 400.0];
+        let b = [20.0, 0.0, 400.0];
+        let mid = [-20.0, 0.0, 400.0];
+        let mut t = 0.0;
+        for _ in 0..5 {
+            tr.update(&det(&[a, b], &[0, 1]), t);
+            t += 0.1;
+        }
+        let (ia, ib) = (track_at(&tr, a).unwrap(), track_at(&tr, b).unwrap());
+        for _ in 0..3 {
+            tr.update(&det(&[mid], &[0]), t);
+            t += 0.1;
+        }
+        assert_eq!(tr.track(ib).and_then(|x| x.merged_into), Some(ia));
+        // Only A is seen (B's part of the merge is missed): A's track moves to A.
+        tr.update(&det(&[a], &[0]), t);
+        t += 0.1;
+        // The merged cluster again, 40 mm from A's prediction and 40 mm from B's.
+        tr.update(&det(&[mid], &[0]), t);
+        t += 0.1;
+        assert_eq!(track_at(&tr, mid), Some(ia), "the host keeps the merged cluster");
+        assert_eq!(tr.track(ib).and_then(|x| x.merged_into), Some(ia));
+        tr.update(&det(&[a, b], &[1, 0]), t);
+        assert_eq!(track_at(&tr, a), Some(ia));
+        assert_eq!(track_at(&tr, b), Some(ib));
     }
 
     #[test]

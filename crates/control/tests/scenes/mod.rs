@@ -146,14 +146,19 @@ pub struct FrameSpec {
 /// A cluster to be: (object, centroid, size, share of the object's points).
 type Item = (Option<usize>, [f64; 3], [f64; 3], f64);
 
-/// Builds the frame's detection; returns it with the camera-frame centroid of every object
-/// (visible or not) and the object behind each cluster id.
-pub fn detect(
-    objects: &[Object],
-    f: &FrameSpec,
-    rng: &mut Rng,
-    miss_p: f64,
-) -> (Detection, Vec<[f64; 3]>, Vec<Option<usize>>) {
+/// A frame's detection with its truth.
+pub struct Detected {
+    pub det: Detection,
+    /// Camera-frame centroid of every object (visible or not).
+    pub cams: Vec<[f64; 3]>,
+    /// The object behind each cluster id.
+    pub ids: Vec<Option<usize>>,
+    /// The two objects merged into one cluster (reported as the first), if a merge took effect.
+    pub merged_pair: Option<(usize, usize)>,
+}
+
+/// Builds the frame's detection.
+pub fn detect(objects: &[Object], f: &FrameSpec, rng: &mut Rng, miss_p: f64) -> Detected {
     let cams: Vec<[f64; 3]> = objects
         .iter()
         .map(|o| {
@@ -175,6 +180,7 @@ pub fn detect(
             }
         }
     }
+    let mut merged_pair = None;
     if let Some((a, b)) = f.merge {
         let ia = items.iter().position(|x| x.0 == Some(a));
         let ib = items.iter().position(|x| x.0 == Some(b));
@@ -193,6 +199,7 @@ pub fn detect(
             ];
             items[ia].3 += items[ib].3;
             items.remove(ib);
+            merged_pair = Some((a, b));
         }
     }
     if let Some(a) = f.split {
@@ -268,7 +275,12 @@ pub fn detect(
         control_state: 90,
         timing_ms: StageTimes::default(),
     };
-    (det, cams, ids)
+    Detected {
+        det,
+        cams,
+        ids,
+        merged_pair,
+    }
 }
 
 /// Result of one run.
@@ -291,6 +303,8 @@ pub struct Outcome {
     pub lock_switches: usize,
     /// The object behind the locked cluster at each arm.
     pub lock_objects: Vec<Option<usize>>,
+    /// At each arm, the other object when the locked cluster was two objects merged into one.
+    pub lock_partners: Vec<Option<usize>>,
 }
 
 /// Runs the vision mode (with the grasp cycle of the paper's protocol, no glove feedback) over
@@ -313,11 +327,17 @@ pub fn run(
     let mut frame_no = 0u64;
     let mut cur_lock: Option<Option<u64>> = None;
     let mut last_object: Option<usize> = None;
+    let mut last_partner: Option<usize> = None;
     for (k, f) in frames.iter().enumerate() {
         let n_before = events.len();
         if f.deliver {
             frame_no += 1;
-            let (det, cams, ids) = detect(objects, f, &mut rng, miss_p);
+            let Detected {
+                det,
+                cams,
+                ids,
+                merged_pair,
+            } = detect(objects, f, &mut rng, miss_p);
             last_cams = cams;
             let mut ctx = StepCtx {
                 now_s: f.time_s,
@@ -331,6 +351,9 @@ pub fn run(
                 // The object behind the target's cluster in this frame, if it was seen.
                 if let Some(c) = t.cluster_id {
                     last_object = ids.get(c as usize).copied().flatten();
+                    last_partner = merged_pair
+                        .filter(|&(a, _)| last_object == Some(a))
+                        .map(|(_, b)| b);
                 }
             }
             if std::env::var_os("SCENE_DEBUG").is_some() {
@@ -393,6 +416,7 @@ pub fn run(
                         out.arms += 1;
                         out.lock_tracks.push(mode.target().and_then(|t| t.track_id));
                         out.lock_objects.push(last_object);
+                        out.lock_partners.push(last_partner);
                     }
                     (Phase::Armed, Phase::Idle) => out.cancels += 1,
                     (Phase::Armed, Phase::Closing) => {

@@ -886,7 +886,11 @@ mod tests {
         tr.update(&det(&[a, b], &[0, 1]), 1.0);
         let ib = track_at(&tr, b).unwrap();
         tr.update(&det(&[a], &[0]), 1.1);
-        assert_eq!(tr.track(ib).map(|t| t.misses), Some(1), "B coasts one frame");
+        assert_eq!(
+            tr.track(ib).map(|t| t.misses),
+            Some(1),
+            "B coasts one frame"
+        );
         tr.update(&det(&[b], &[0]), 1.3);
         assert_eq!(track_at(&tr, b), Some(ib));
         assert_eq!(tr.track(ia).map(|t| t.cluster_id), Some(None), "A coasts");
@@ -931,7 +935,11 @@ mod tests {
         // The merged cluster again, 40 mm from A's prediction and 40 mm from B's.
         tr.update(&det(&[mid], &[0]), t);
         t += 0.1;
-        assert_eq!(track_at(&tr, mid), Some(ia), "the host keeps the merged cluster");
+        assert_eq!(
+            track_at(&tr, mid),
+            Some(ia),
+            "the host keeps the merged cluster"
+        );
         assert_eq!(tr.track(ib).and_then(|x| x.merged_into), Some(ia));
         tr.update(&det(&[a, b], &[1, 0]), t);
         assert_eq!(track_at(&tr, a), Some(ia));

@@ -1463,6 +1463,27 @@ mod tests {
         }
 
         #[test]
+        fn hidden_at_contact_range_then_a_farther_object_ahead_cancels() {
+            // A large object fills the view at 290 mm, within the contact range (its cluster is
+            // lost, which is no reason to cancel there) and the hand withdraws: what comes into
+            // view straight ahead is the background 650 mm away. The closing speed seen before
+            // the object was hidden is stale: no close.
+            let mut r = R::new();
+            approach(&mut r, 700.0, 285.0);
+            assert_eq!(r.cycle.phase(), Phase::Armed);
+            for _ in 0..40 {
+                assert_ne!(r.objects(&[[-8.0, 4.0, 650.0]]), Phase::Closing);
+            }
+            let (to, why) = r.reasons()[1].clone();
+            assert_eq!(to, Phase::Idle);
+            assert!(
+                matches!(why, Reason::Intent(IntentReason::Withdrawn { cluster_id: None, distance_mm, .. })
+                    if distance_mm > 600.0),
+                "{why:?}"
+            );
+        }
+
+        #[test]
         fn stopping_short_waits_and_going_on_commits() {
             let mut r = R::new();
             approach(&mut r, 700.0, 280.0);

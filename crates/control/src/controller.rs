@@ -12,7 +12,10 @@
 //!    the readings; push-button: the grasp press), with `motor_state` = armed ∧ actuator
 //!    enabled ∧ no FSR reading at the rail;
 //! 5. the grasp cycle's automatic rules (force limit, travel limit, stall, hold, opened);
-//! 6. the velocity PID turns the phase's request into the servo command; while not armed the
+//! 6. the mode's actuation ([`crate::torque::Actuation`]) turns the phase's request into the
+//!    servo command: the velocity PID (vision mode by default), or the paper's constant torque
+//!    (force and push-button modes by default: a constant closing command while closing and holding,
+//!    stopped at the closing travel limit and at `torque.force_cap_n`); while not armed the
 //!    command is never above 90 (never closes).
 
 use exograsp_core::Detection;
@@ -30,6 +33,7 @@ use crate::supervisor::{
     FaultSet, FrameInfo, Reaction, SafetyInputs, Supervisor, SupervisorConfig, SupervisorInputs,
     SupervisorState,
 };
+use crate::torque::{Actuation, TorqueConfig};
 use crate::vision::{TargetIdentity, TargetObservation, VisionConfig, VisionMode};
 
 /// Which control mode drives the glove.
@@ -66,6 +70,8 @@ pub struct ControllerConfig {
     pub cycle: CycleConfig,
     /// Velocity PID and limits.
     pub servo: ServoConfig,
+    /// Constant-torque actuation (servo, pulley, cable) and the actuation of each mode.
+    pub torque: TorqueConfig,
     /// Safety supervisor.
     pub supervisor: SupervisorConfig,
 }
@@ -81,12 +87,22 @@ impl Default for ControllerConfig {
             buttons: ButtonConfig::default(),
             cycle: CycleConfig::default(),
             servo: ServoConfig::default(),
+            torque: TorqueConfig::default(),
             supervisor: SupervisorConfig::default(),
         }
     }
 }
 
 impl ControllerConfig {
+    /// The actuation of the configured mode.
+    pub fn actuation(&self) -> Actuation {
+        match self.mode {
+            ModeKind::Vision => self.torque.vision_mode,
+            ModeKind::Force => self.torque.force_mode,
+            ModeKind::Button => self.torque.button_mode,
+        }
+    }
+
     /// Parses and validates a TOML document (missing fields keep their defaults; unknown fields
     /// are rejected).
     pub fn from_toml_str(text: &str) -> Result<Self, ControlError> {
@@ -106,6 +122,7 @@ impl ControllerConfig {
         self.buttons.validate("buttons")?;
         self.cycle.validate("cycle")?;
         self.servo.validate("servo")?;
+        self.torque.validate("torque")?;
         self.supervisor.validate("supervisor")
     }
 }
@@ -447,7 +464,16 @@ impl Controller {
         }
 
         // 5. Cycle rules.
-        let limits = LimitFlags::at(&self.cfg.servo, self.closure, self.force_n);
+        let constant_torque = self.cfg.actuation() == Actuation::ConstantTorque;
+        let force_cap_n = if constant_torque {
+            self.cfg.torque.force_cap_n
+        } else {
+            self.cfg.servo.force_limit_n
+        };
+        let limits = LimitFlags {
+            force_limited: self.force_n.is_some_and(|f| f >= force_cap_n),
+            ..LimitFlags::at(&self.cfg.servo, self.closure, self.force_n)
+        };
         let fb = Feedback {
             closure: self.closure,
             force_n: self.force_n,
@@ -466,7 +492,20 @@ impl Controller {
         if !armed && matches!(request, MotionRequest::Close { .. }) {
             request = MotionRequest::Stop;
         }
-        let mut servo_command = self.pid.step(request, self.closure, self.force_n, dt);
+        let torque_phase = matches!(self.cycle.phase(), Phase::Closing | Phase::Holding);
+        let mut servo_command = if constant_torque && armed && torque_phase {
+            // The servo's own current loop holds the torque; the PID only keeps its velocity
+            // estimate (for the supervisor) and is reset.
+            self.pid
+                .step(MotionRequest::Stop, self.closure, self.force_n, dt);
+            if limits.closing_blocked || limits.force_limited {
+                SERVO_STOP
+            } else {
+                self.cfg.torque.close_command
+            }
+        } else {
+            self.pid.step(request, self.closure, self.force_n, dt)
+        };
         if !armed && servo_command > SERVO_STOP {
             servo_command = SERVO_STOP;
         }

@@ -5,7 +5,9 @@
 //!
 //! ```text
 //! v_cmd  = v_max · (S − 90)/90            (0 inside ±deadband of 90; 0 when disabled)
-//! v_cmd ← v_cmd · max(0, 1 − F/F_stall)   when closing in contact (linear torque–speed curve)
+//! v_cmd  = v_max · u · max(0, 1 − F/F_stall)  closing, u = (S − 90)/90 (the servo's
+//!                                         torque–speed line, eq. T4 of [`crate::torque`]:
+//!                                         F_stall from the stall torque, pulley and cable)
 //! F_pred = F + max(0, dF/dt) · T         (the force once the servo lag has coasted out)
 //! v_cmd ← v_cmd · clamp((F_lim − F_pred)/band, floor, 1), 0 at F_pred ≥ F_lim
 //!                                         when closing with the actuator's own force limit
@@ -25,6 +27,7 @@ use serde::{Deserialize, Serialize};
 use crate::controller::ActuatorStatus;
 use crate::fsr::FsrConfig;
 use crate::servo::SERVO_STOP;
+use crate::torque::ServoTorqueModel;
 
 /// Parameters of the simulated glove.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,9 +40,10 @@ pub struct GloveSimConfig {
     pub time_constant_s: f64,
     /// Commands within this of 90 do not move the servo, command units. Default 1.
     pub deadband: f64,
-    /// Fingertip force at which the servo stalls, N. Default 15 N (the paper: ADL grasps need
-    /// at most 15 N).
-    pub stall_force_n: f64,
+    /// The servo, pulley and cable: the fingertip force at which the full command stalls
+    /// (`F_stall`, ≈ 15 N by default: 24 kgcm at 4.8 V on a 30 mm pulley), whatever the closing
+    /// command (the servo's own loop spends up to the stall current on any of them).
+    pub servo: ServoTorqueModel,
     /// Contact stiffness, N per unit closure beyond contact. Default 150 N.
     pub stiffness_n: f64,
     /// Open-hand aperture, mm, for [`SimObject::from_extent_mm`]. Default 120 mm.
@@ -69,7 +73,7 @@ impl Default for GloveSimConfig {
             max_velocity_per_s: 0.7,
             time_constant_s: 0.06,
             deadband: 1.0,
-            stall_force_n: 15.0,
+            servo: ServoTorqueModel::default(),
             stiffness_n: 150.0,
             open_aperture_mm: 120.0,
             heartbeat_period_s: 0.05,
@@ -218,12 +222,16 @@ impl GloveSim {
         let h = dt_s / n as f64;
         let u = command.min(180) as f64 - SERVO_STOP as f64;
         for _ in 0..n {
+            let f = self.contact_force_n();
             let mut v_cmd = if !self.enabled || u.abs() <= self.cfg.deadband {
                 0.0
+            } else if u > 0.0 {
+                self.cfg
+                    .servo
+                    .closing_velocity_per_s(self.cfg.max_velocity_per_s, command, f)
             } else {
                 self.cfg.max_velocity_per_s * u / 90.0
             };
-            let f = self.contact_force_n();
             let rate = if h > 0.0 {
                 ((f - self.prev_force_n) / h).max(0.0)
             } else {
@@ -231,7 +239,6 @@ impl GloveSim {
             };
             self.prev_force_n = f;
             if v_cmd > 0.0 && f > 0.0 {
-                v_cmd *= (1.0 - f / self.cfg.stall_force_n).max(0.0);
                 if let Some(lim) = self.cfg.force_limit_n {
                     let band = (self.cfg.force_slow_band_fraction * lim).max(1e-9);
                     let f_pred = f + rate * self.cfg.time_constant_s;

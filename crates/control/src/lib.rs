@@ -16,6 +16,7 @@
 //! | push-button mode, debouncing | [`button`] | Sec. II-D |
 //! | grasp cycle (closing, holding, releasing) | [`cycle`] | Sec. II-D, III |
 //! | velocity PID, limits (S, 90 = stop) | [`servo`] | Sec. II-C |
+//! | constant torque: servo stall torque, pulley, cable tension; actuation per mode | [`torque`] | Sec. II-B, II-D |
 //! | safety supervisor, fault × phase reaction table | [`supervisor`] | — |
 //! | run outcomes and exit codes | [`outcome`] | — |
 //! | simulated glove | [`glove_sim`] | Sec. II-B |
@@ -46,6 +47,7 @@ pub mod script;
 pub mod servo;
 pub mod supervisor;
 pub mod tau;
+pub mod torque;
 pub mod track;
 pub mod vision;
 

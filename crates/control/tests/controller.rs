@@ -4,6 +4,7 @@ use exograsp_control::fsr::FsrConfig;
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig, SimObject};
 use exograsp_control::script::{Script, ScriptPlayer};
 use exograsp_control::tau::TauModel;
+use exograsp_control::torque::{Actuation, ServoTorqueModel};
 use exograsp_control::{reaction, RunOutcome, SafetyInputs};
 use exograsp_control::{
     ActuatorStatus, Buttons, Controller, ControllerConfig, DepthInput, Event, EventKind, Fault,
@@ -717,6 +718,19 @@ fn button_rig() -> Rig {
     r
 }
 
+/// The push-button mode driven by the velocity PID and the host's 10 N force limit instead of
+/// the paper's constant torque.
+fn pid_button_rig() -> Rig {
+    let mut cfg = ControllerConfig {
+        mode: ModeKind::Button,
+        ..Default::default()
+    };
+    cfg.torque.button_mode = Actuation::VelocityPid;
+    let mut r = Rig::new(cfg);
+    r.frames_on = false;
+    r
+}
+
 fn press_grasp(r: &mut Rig) {
     r.grasp_button = true;
     r.run(0.05);
@@ -725,7 +739,7 @@ fn press_grasp(r: &mut Rig) {
 
 /// An open FSR (reads 0) or one stuck at 3 N must not close the glove until it stalls: the
 /// host sees the motor's effort against the reading, stops (→ Holding) within 100 ms of the
-/// detection and the true force stays within +10 % of the limit.
+/// detection and the true force stays within +10 % of the limit (velocity-PID actuation).
 #[test]
 fn open_or_stuck_fsr_stops_the_close_before_the_force_limit() {
     let cfg = FsrConfig::default();
@@ -733,7 +747,7 @@ fn open_or_stuck_fsr_stops_the_close_before_the_force_limit() {
         (Fault::FsrOpen, 0u16),
         (Fault::FsrStuck, cfg.adc_from_force_n(3.0)),
     ] {
-        let mut r = button_rig();
+        let mut r = pid_button_rig();
         bare_glove(&mut r);
         r.fsr_override = Some(adc);
         r.arm();
@@ -1142,10 +1156,10 @@ fn start_armed_waits_for_a_healthy_system_and_never_rearms() {
 }
 
 /// A healthy grasp on the bare plant (no actuator backstop): the host's own slow-down and limit
-/// keep the peak force within +10 % of the 10 N limit.
+/// keep the peak force within +10 % of the 10 N limit (velocity-PID actuation).
 #[test]
 fn healthy_grasp_peaks_within_10_percent_of_the_limit_on_the_bare_plant() {
-    let mut r = button_rig();
+    let mut r = pid_button_rig();
     bare_glove(&mut r);
     r.arm();
     press_grasp(&mut r);
@@ -1198,4 +1212,133 @@ fn intent_rule_locks_closes_and_exposes_the_target() {
     // The state serialises with the target.
     let json = serde_json::to_string(&out.state).unwrap();
     assert!(json.contains("\"target\":{\"track_id\":"), "{json}");
+}
+
+/// Runs a constant-torque grasp on the bare plant for `seconds` after the trigger; returns the
+/// (time, closing velocity, contact force, command) trace.
+fn torque_trace(r: &mut Rig, seconds: f64) -> Vec<(f64, f64, f64, u8)> {
+    let n = (seconds / DT).round() as usize;
+    (0..n)
+        .map(|_| {
+            let out = r.step();
+            let s = r.glove.status();
+            (r.t, s.velocity_per_s, s.contact_force_n, out.servo_command)
+        })
+        .collect()
+}
+
+/// The paper's push-button mode: the grasp button starts a constant closing command; the glove
+/// closes at full speed to the object, slows along the servo's torque–speed line and stalls
+/// where the contact force equals the stall torque's fingertip force (24 kgcm on the 30 mm
+/// pulley: ≈ 15 N); the hold keeps the torque on. Half the supply voltage halves that force.
+#[test]
+fn button_mode_constant_torque_grasp_stalls_at_the_servo_torque() {
+    let mut final_n: Option<f64> = None;
+    for supply_v in [4.8, 2.4] {
+        let mut r = button_rig();
+        let model = ServoTorqueModel {
+            supply_voltage_v: supply_v,
+            ..ServoTorqueModel::default()
+        };
+        r.glove = GloveSim::new(GloveSimConfig {
+            force_limit_n: None,
+            servo: model.clone(),
+            ..GloveSimConfig::default()
+        });
+        r.glove
+            .set_object(Some(SimObject::from_extent_mm([190.0, 60.0, 36.0], 120.0)));
+        let f_stall = model.stall_force_n();
+        assert!((f_stall - 15.0 * supply_v / 4.8).abs() < 0.01, "{f_stall}");
+        r.arm();
+        press_grasp(&mut r);
+        assert_eq!(r.phase(), Phase::Closing);
+        let trace = torque_trace(&mut r, 4.0);
+        // Constant command while closing and holding; the PID never shapes it.
+        assert!(trace.iter().all(|p| p.3 == 180), "{supply_v} V");
+        // Free closing at the no-load speed, then slower as the force rises.
+        let free: Vec<_> = trace.iter().filter(|p| p.2 == 0.0 && p.0 > 0.5).collect();
+        assert!(free.iter().all(|p| (p.1 - 0.7).abs() < 0.01), "{free:?}");
+        let contact = trace.iter().position(|p| p.2 > 0.0).expect("contact");
+        for w in trace[contact..].windows(2) {
+            assert!(
+                w[1].1 <= w[0].1 + 1e-9,
+                "{supply_v} V: speeds up in contact: {w:?}"
+            );
+        }
+        // Stalled at the torque's force, and held there. The servo lag (T = 0.06 s) carries
+        // the glove past it by at most the force it adds in T at full speed, k · v_max · T.
+        let last = trace.last().unwrap();
+        let lag_n = 150.0 * 0.7 * 0.06;
+        assert!(
+            last.2 >= 0.98 * f_stall && last.2 <= f_stall + lag_n,
+            "{supply_v} V: final force {last:?}, stall force {f_stall}"
+        );
+        if let Some(f_full) = final_n {
+            assert!(
+                last.2 < f_full - 3.0,
+                "{} N at {supply_v} V, {f_full} N at 4.8 V",
+                last.2
+            );
+        }
+        final_n = Some(last.2);
+        assert!(last.1.abs() < 1e-3, "{last:?}");
+        assert_eq!(r.phase(), Phase::Holding);
+        assert!(r
+            .mode_transitions()
+            .iter()
+            .any(|m| m.2 == Phase::Holding && matches!(m.3, Reason::Stalled { .. })));
+        // The release button opens it.
+        r.release_button = true;
+        r.run(0.1);
+        r.release_button = false;
+        r.run(2.0);
+        assert!(r.glove.status().closure < 0.05);
+        eprintln!(
+            "constant torque at {supply_v} V: stall {f_stall:.2} N, final {:.2} N",
+            last.2
+        );
+    }
+}
+
+/// The paper's force-sensing mode: a touch on the fingertip FSR starts the same constant-torque
+/// grasp, stalled at the torque's force; the safety cap (`torque.force_cap_n`) stops the torque
+/// if the cap is below that force.
+#[test]
+fn force_mode_constant_torque_grasp_follows_the_torque_model() {
+    for cap_n in [16.0, 8.0] {
+        let mut cfg = ControllerConfig {
+            mode: ModeKind::Force,
+            ..Default::default()
+        };
+        cfg.torque.force_cap_n = cap_n;
+        let mut r = Rig::new(cfg);
+        r.frames_on = false;
+        bare_glove(&mut r);
+        r.arm();
+        // The wearer's touch on the FSR, then the glove's own contact.
+        r.fsr_override = Some(FsrConfig::default().adc_from_force_n(2.0));
+        r.run(0.1);
+        r.fsr_override = None;
+        assert_eq!(r.phase(), Phase::Closing);
+        let trace = torque_trace(&mut r, 4.0);
+        let f_stall = ServoTorqueModel::default().stall_force_n();
+        let last = trace.last().unwrap();
+        let f_max = trace.iter().map(|p| p.2).fold(0.0, f64::max);
+        if cap_n > f_stall {
+            assert!(
+                last.2 >= 0.98 * f_stall && last.2 <= 1.06 * f_stall,
+                "{last:?}, stall force {f_stall}"
+            );
+            assert_eq!(f_max, last.2, "no force beyond the stall");
+            assert_eq!(last.3, 180, "the torque holds the grasp");
+        } else {
+            // The measured force reaches the cap: the torque stops there; the servo lag at full
+            // speed (0.7 /s · 150 N · 0.06 s ≈ 6 N) carries the force past it, short of the stall.
+            let stop = trace.iter().position(|p| p.3 == 90).expect("stops");
+            assert!(trace[stop - 1].2 >= cap_n - 0.5, "{:?}", trace[stop - 1]);
+            assert!(f_max >= cap_n && f_max < 0.95 * f_stall, "{f_max}");
+            assert!(trace[stop..].iter().all(|p| p.3 == 90));
+        }
+        assert_eq!(r.phase(), Phase::Holding);
+    }
 }

@@ -9,8 +9,10 @@
 //!   as an argument.
 //! - [`hal`] — the thin board layer over `embedded-hal` 1.0 traits (PWM servo, button pins) and
 //!   an [`hal::FsrAdc`] trait (embedded-hal 1.0 has no ADC trait).
-//! - A board binary for the ESP32-C3 lives in `crates/firmware/board-esp32c3` (outside the
-//!   workspace; see its README).
+//! - Board binaries live outside the workspace (they build for their chips' targets; see their
+//!   READMEs): `crates/firmware/board-uno` for the paper's Arduino Uno (avr-device, run in
+//!   simavr by the end-to-end tests) and `crates/firmware/board-esp32c3` (esp-hal).
+//!   `scripts/ci/firmware.sh` builds both, and this crate for `riscv32imc-unknown-none-elf`.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 

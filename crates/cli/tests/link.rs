@@ -5,16 +5,15 @@
 //! Each test starts its own `virtual-mcu` process (the pty pair is created there), so the tests
 //! can run in parallel.
 
-use std::io::{BufRead, BufReader, Read, Write};
+mod common;
+
+use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdout, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use exograsp_link::serialport::{self, SerialPort};
-use exograsp_protocol::{
-    encode_frame, BoardMessage, FrameDecoder, HostMessage, QueryKind, Status, MAX_WIRE_FRAME,
-    PROTOCOL_VERSION,
-};
+use common::{has, RawHost};
+use exograsp_protocol::{BoardMessage, HostMessage, PROTOCOL_VERSION};
 
 const EXE: &str = env!("CARGO_BIN_EXE_exograsp");
 
@@ -61,109 +60,6 @@ fn spawn_mcu(extra: &[&str]) -> Mcu {
         child,
         path,
         events: rx,
-    }
-}
-
-fn has(v: &serde_json::Value, key: &str, name: &str) -> bool {
-    v[key]
-        .as_array()
-        .is_some_and(|a| a.iter().any(|x| x == name))
-}
-
-/// A raw host: frames by hand, so the test controls every byte and sequence number.
-struct RawHost {
-    port: Box<dyn SerialPort>,
-    decoder: FrameDecoder<BoardMessage>,
-    seq: u16,
-}
-
-impl RawHost {
-    fn open(path: &str) -> Self {
-        let port = serialport::new(path, 115_200)
-            .timeout(Duration::from_millis(5))
-            .open()
-            .expect("open the pty");
-        Self {
-            port,
-            decoder: FrameDecoder::new(),
-            seq: 1000,
-        }
-    }
-
-    fn frame(seq: u16, m: &HostMessage) -> Vec<u8> {
-        let mut buf = [0u8; MAX_WIRE_FRAME];
-        let n = encode_frame(seq, m, &mut buf).unwrap();
-        buf[..n].to_vec()
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        self.port.write_all(bytes).unwrap();
-        self.port.flush().unwrap();
-    }
-
-    fn next_seq(&mut self) -> u16 {
-        self.seq = self.seq.wrapping_add(1);
-        self.seq
-    }
-
-    fn send(&mut self, m: HostMessage) -> u16 {
-        let seq = self.next_seq();
-        self.write(&Self::frame(seq, &m));
-        seq
-    }
-
-    /// Reads board frames until `pick` returns something, or panics after 2 s.
-    fn wait<T>(&mut self, what: &str, mut pick: impl FnMut(&BoardMessage) -> Option<T>) -> T {
-        let t0 = Instant::now();
-        let mut buf = [0u8; 256];
-        while t0.elapsed() < Duration::from_secs(2) {
-            let n = match self.port.read(&mut buf) {
-                Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => continue,
-                Err(e) => panic!("read: {e}"),
-            };
-            for &b in &buf[..n] {
-                if let Some(Ok(f)) = self.decoder.push(b) {
-                    if let Some(t) = pick(&f.message) {
-                        return t;
-                    }
-                }
-            }
-        }
-        panic!("timed out waiting for {what}");
-    }
-
-    fn request_ack(&mut self, m: HostMessage) {
-        let seq = self.send(m);
-        self.wait("an ack", |r| match r {
-            BoardMessage::Ack { seq: s } if *s == seq => Some(()),
-            BoardMessage::Nak { seq: s, reason } if *s == seq => panic!("{m:?} refused: {reason}"),
-            _ => None,
-        });
-    }
-
-    fn hello(&mut self) {
-        let seq = self.send(HostMessage::Hello {
-            protocol_version: PROTOCOL_VERSION,
-        });
-        self.wait("the hello", |r| match r {
-            BoardMessage::Hello(h) if h.in_reply_to == seq => Some(()),
-            _ => None,
-        });
-    }
-
-    fn status(&mut self) -> Status {
-        let seq = self.send(HostMessage::Query(QueryKind::Status));
-        self.wait("a status", |r| match r {
-            BoardMessage::Status(s) if s.last_host_seq == seq => Some(*s),
-            _ => None,
-        })
-    }
-
-    fn arm(&mut self) {
-        self.hello();
-        self.request_ack(HostMessage::Heartbeat);
-        self.request_ack(HostMessage::Arm);
     }
 }
 
@@ -383,17 +279,8 @@ fn release_button_on_stdin_overrides_a_close() {
 fn a_board_that_dies_mid_close_escalates_with_exit_4() {
     let mut mcu = spawn_mcu(&[]);
     let dir = tempfile::tempdir().unwrap();
-    let script = dir.path().join("grasp.csv");
-    std::fs::write(&script, "0.2,grasp_button,1\n0.4,grasp_button,0\n").unwrap();
-    let log = dir.path().join("run.jsonl");
-    let run = Command::new(EXE)
-        .args(["run", "--mode", "button", "--arm", "--actuator"])
-        .arg(format!("serial:{}", mcu.path))
-        .args(["--duration-s", "20", "--quiet", "--script"])
-        .arg(&script)
-        .arg("--log")
-        .arg(&log)
-        .stdin(Stdio::null())
+    let (mut run, log) = common::button_grasp_run(EXE, &mcu.path, 0.2, 20, dir.path());
+    let run = run
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()

@@ -1,18 +1,26 @@
 /*
  * uno_sim: the exograsp Uno firmware in simavr, in real time, with its pins on stdin/stdout.
  *
- *   uno_sim FIRMWARE.elf
+ *   uno_sim [--lockstep MS] FIRMWARE.elf
  *
  * - USART0 is a pseudo-terminal: the first stdout line is `pty <path>`; the host opens <path>
  *   like the Uno's USB serial port.
  * - stdout, one line per event: `servo <pulse_us> <t_ms>` whenever the width of the pulse on
- *   D9 (PB1, OC1A) changes, `t <t_ms>` every 10 ms of emulated time (and on `time`), `stack <bytes>` (high-water mark below RAMEND) and `exit <reason>` at the end.
+ *   D9 (PB1, OC1A) changes (looked at every emulated millisecond; 0 = no pulse), `t <t_ms>`
+ *   every emulated millisecond, `now <t_ms>` in answer to `time`, `stack <bytes>` (high-water
+ *   mark below RAMEND) and `exit <reason>` at the end.
  * - stdin, one line per command: `fsr <adc>` puts the voltage of that 10-bit reading on A0
  *   (ADC0, 5 V reference), `grasp 0|1` and `release 0|1` drive D2 / D3 low while pressed
- *   (the buttons pull to ground against the firmware's pull-ups), `time` prints the emulated
+ *   (the buttons pull to ground against the firmware's pull-ups), `time` asks for the emulated
  *   time, `quit` (or end of input) stops.
- * - The emulated clock is paced to the wall clock (16 MHz) when the host is fast enough; on a
- *   slower one it runs behind, so every time printed is emulated time (`t_ms`).
+ * - With `--lockstep MS` a `t` line comes every MS ms of emulated time and the emulation waits
+ *   after it for a `step` line: the glove model on the pins (the process on the other side)
+ *   then answers every period of the chip's time, whatever the load of the machine. An `fsr`
+ *   value sent in a period is reached by a linear ramp over the next period (the sensor's
+ *   voltage is continuous; the firmware samples it every millisecond).
+ * - The emulated clock is paced to the wall clock (16 MHz) and never runs ahead of it; when
+ *   the emulation falls behind (a loaded machine, a slow glove model) it does not race to catch
+ *   up, it just runs later — the chip sees no gap. Every time printed is emulated time.
  * - The stack high-water mark is the lowest stack pointer seen after any instruction.
  */
 #define _GNU_SOURCE
@@ -44,9 +52,10 @@ static int pty_master = -1;
 static int uart_xoff;
 static uint8_t tx_pending[4096];
 static size_t tx_len, tx_pos;
-static avr_cycle_count_t pulse_start;
 static int last_pulse_us = -1;
 static uint16_t min_sp = 0xffff;
+/* The event lines; simavr's own messages go to stderr. */
+static FILE *events;
 
 static uint64_t now_us(void) {
 	struct timespec ts;
@@ -82,21 +91,32 @@ static void uart_xoff_cb(struct avr_irq_t *irq, uint32_t value, void *param) {
 	uart_xoff = 1;
 }
 
-static void servo_pin(struct avr_irq_t *irq, uint32_t value, void *param) {
-	(void)irq;
-	(void)param;
-	if (value) {
-		pulse_start = avr->cycle;
-		return;
+/*
+ * The pulse width on D9, µs, from Timer1's registers: OC1A drives PB1 high for OCR1A + 1 timer
+ * ticks per period in fast PWM with TOP = ICR1 (mode 14), non-inverting, PB1 an output; any
+ * other setting gives no pulse (0). simavr 1.6 does not re-time a fast-PWM compare output after
+ * OCR1A changes, so the pin's edges would keep the first width; the registers are what the
+ * hardware's waveform follows.
+ */
+static int servo_pulse_us(void) {
+	static const unsigned prescale[8] = {0, 1, 8, 64, 256, 1024, 0, 0};
+	uint8_t tccr1a = avr->data[0x80], tccr1b = avr->data[0x81], ddrb = avr->data[0x24];
+	unsigned icr = avr->data[0x86] | avr->data[0x87] << 8;
+	unsigned ocr = avr->data[0x88] | avr->data[0x89] << 8;
+	unsigned wgm = (tccr1a & 3u) | ((tccr1b >> 3) & 3u) << 2;
+	unsigned p = prescale[tccr1b & 7];
+	if (wgm != 14 || (tccr1a & 0xc0) != 0x80 || !(ddrb & 2) || p == 0 || ocr >= icr) {
+		return 0;
 	}
-	if (pulse_start == 0) {
-		return;
-	}
-	int us = (int)((avr->cycle - pulse_start) * 1000000ULL / F_CPU);
+	return (int)((unsigned long long)(ocr + 1) * p * 1000000ULL / F_CPU);
+}
+
+static void report_servo(void) {
+	int us = servo_pulse_us();
 	if (us != last_pulse_us) {
 		last_pulse_us = us;
-		printf("servo %d %llu\n", us, emu_ms());
-		fflush(stdout);
+		fprintf(events, "servo %d %llu\n", us, emu_ms());
+		fflush(events);
 	}
 }
 
@@ -105,13 +125,34 @@ static void set_button(char port, int bit, int pressed) {
 	avr_raise_irq(irq, pressed ? 0 : 1);
 }
 
+static unsigned lockstep_ms;
+static double fsr_mv = 15, fsr_from_mv = 15, fsr_to_mv = 15;
+static unsigned long long ramp_start_ms;
+
+static void set_fsr_mv(double mv) {
+	fsr_mv = mv;
+	avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0), (uint32_t)(mv + 0.5));
+}
+
+/* Moves the A0 voltage along its ramp (called every emulated millisecond). */
+static void ramp_fsr(void) {
+	if (fsr_mv == fsr_to_mv) {
+		return;
+	}
+	double f = lockstep_ms ? (double)(emu_ms() - ramp_start_ms) / lockstep_ms : 1.0;
+	set_fsr_mv(f >= 1.0 ? fsr_to_mv : fsr_from_mv + (fsr_to_mv - fsr_from_mv) * f);
+}
+
 static int handle_line(char *line) {
 	char cmd[16];
 	long v;
 	if (sscanf(line, "%15s", cmd) == 1 && strcmp(cmd, "time") == 0) {
-		printf("t %llu\n", emu_ms());
-		fflush(stdout);
+		fprintf(events, "now %llu\n", emu_ms());
+		fflush(events);
 		return 1;
+	}
+	if (sscanf(line, "%15s", cmd) == 1 && strcmp(cmd, "step") == 0) {
+		return 2;
 	}
 	if (sscanf(line, "%15s %ld", cmd, &v) != 2) {
 		if (sscanf(line, "%15s", cmd) == 1 && strcmp(cmd, "quit") == 0) {
@@ -129,8 +170,10 @@ static int handle_line(char *line) {
 		}
 		/* The reading of V at a 5 V reference is floor(V · 1024 / 5 V): the middle of the
 		 * count's voltage interval. */
-		uint32_t mv = (uint32_t)((v * 5000 * 2 + 5000) / 2048);
-		avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0), mv);
+		fsr_from_mv = fsr_mv;
+		fsr_to_mv = (double)((v * 5000 * 2 + 5000) / 2048);
+		ramp_start_ms = emu_ms();
+		ramp_fsr();
 	} else if (strcmp(cmd, "grasp") == 0) {
 		set_button('D', 2, v != 0);
 	} else if (strcmp(cmd, "release") == 0) {
@@ -142,15 +185,25 @@ static int handle_line(char *line) {
 }
 
 int main(int argc, char **argv) {
-	if (argc != 2) {
-		fprintf(stderr, "usage: uno_sim FIRMWARE.elf\n");
+	int lockstep = argc == 4 && strcmp(argv[1], "--lockstep") == 0;
+	if (lockstep) {
+		lockstep_ms = (unsigned)atoi(argv[2]);
+	}
+	if ((argc != 2 && !lockstep) || (lockstep && (lockstep_ms < 1 || lockstep_ms > 100))) {
+		fprintf(stderr, "usage: uno_sim [--lockstep MS (1..=100)] FIRMWARE.elf\n");
 		return 2;
 	}
+	const char *elf = argv[argc - 1];
 	signal(SIGPIPE, SIG_IGN);
+	events = fdopen(dup(1), "w");
+	if (!events || dup2(2, 1) < 0) {
+		perror("uno_sim: stdout");
+		return 2;
+	}
 	elf_firmware_t fw;
 	memset(&fw, 0, sizeof fw);
-	if (elf_read_firmware(argv[1], &fw) != 0) {
-		fprintf(stderr, "uno_sim: cannot read the firmware ELF %s\n", argv[1]);
+	if (elf_read_firmware(elf, &fw) != 0) {
+		fprintf(stderr, "uno_sim: cannot read the firmware ELF %s\n", elf);
 		return 2;
 	}
 	strcpy(fw.mmcu, "atmega328p");
@@ -176,12 +229,10 @@ int main(int argc, char **argv) {
 				uart_xon, NULL);
 	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
 				uart_xoff_cb, NULL);
-	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 1), servo_pin,
-				NULL);
 	/* Buttons up, FSR unloaded (the divider's few counts of an unloaded FSR). */
 	set_button('D', 2, 0);
 	set_button('D', 3, 0);
-	avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_ADC0), 15);
+	set_fsr_mv(fsr_mv);
 
 	int slave = -1;
 	char name[256];
@@ -194,22 +245,29 @@ int main(int argc, char **argv) {
 	cfmakeraw(&tio);
 	tcsetattr(slave, TCSANOW, &tio);
 	fcntl(pty_master, F_SETFL, fcntl(pty_master, F_GETFL) | O_NONBLOCK);
-	printf("pty %s\n", name);
-	fflush(stdout);
+	fprintf(events, "pty %s\n", name);
+	fflush(events);
 
-	char line[256];
+	char line[512];
 	size_t line_len = 0;
 	const char *reason = "quit";
 	uint64_t start = now_us();
 	int running = 1;
+	int waiting = 0;
 	unsigned long long next_tick_ms = 0;
 	while (running) {
+		/* Never ahead of the wall clock; a lag of more than 5 ms is dropped, not caught up. */
+		uint64_t wall_cycles = (now_us() - start) * (F_CPU / 1000000ULL);
+		if (wall_cycles > avr->cycle + 5 * F_CPU / 1000) {
+			start += (wall_cycles - avr->cycle - 5 * F_CPU / 1000) / (F_CPU / 1000000ULL);
+			wall_cycles = avr->cycle + 5 * F_CPU / 1000;
+		}
 		/* At most 1 ms of emulated time between two looks at the pty and stdin. */
-		avr_cycle_count_t target = (now_us() - start) * (F_CPU / 1000000ULL);
+		avr_cycle_count_t target = wall_cycles;
 		if (target > avr->cycle + F_CPU / 1000) {
 			target = avr->cycle + F_CPU / 1000;
 		}
-		while (avr->cycle < target) {
+		while (!waiting && avr->cycle < target) {
 			int state = avr_run(avr);
 			uint16_t sp = (uint16_t)(avr->data[0x5d] | avr->data[0x5e] << 8);
 			if (sp < min_sp && sp != 0) {
@@ -228,13 +286,19 @@ int main(int argc, char **argv) {
 		if (!running) {
 			break;
 		}
-		if (emu_ms() >= next_tick_ms) {
-			next_tick_ms = emu_ms() + 10;
-			printf("t %llu\n", emu_ms());
-			fflush(stdout);
+		if (!waiting) {
+			report_servo();
+			ramp_fsr();
+			if (emu_ms() >= next_tick_ms) {
+				next_tick_ms = emu_ms() + (lockstep ? lockstep_ms : 1);
+				fprintf(events, "t %llu\n", emu_ms());
+				fflush(events);
+				waiting = lockstep;
+			}
 		}
 		struct pollfd fds[2] = {{pty_master, POLLIN, 0}, {0, POLLIN, 0}};
-		if (poll(fds, 2, 0) < 0 && errno != EINTR) {
+		int idle = avr->cycle >= (now_us() - start) * (F_CPU / 1000000ULL);
+		if (poll(fds, 2, waiting ? 50 : 0) < 0 && errno != EINTR) {
 			perror("uno_sim: poll");
 			break;
 		}
@@ -248,33 +312,45 @@ int main(int argc, char **argv) {
 			}
 		}
 		if (fds[1].revents & (POLLIN | POLLHUP)) {
-			char c;
-			ssize_t n = read(0, &c, 1);
+			ssize_t n = read(0, line + line_len, sizeof line - 1 - line_len);
 			if (n <= 0) {
 				reason = "end of input";
 				break;
 			}
-			if (line_len < sizeof line - 1) {
-				line[line_len++] = c;
-			}
-			if (c == '\n') {
-				line[line_len] = 0;
-				line_len = 0;
-				if (!handle_line(line)) {
+			line_len += (size_t)n;
+			char *eol;
+			while (running && (eol = memchr(line, '\n', line_len)) != NULL) {
+				size_t len = (size_t)(eol - line) + 1;
+				char one[sizeof line];
+				memcpy(one, line, len);
+				one[len] = 0;
+				memmove(line, line + len, line_len - len);
+				line_len -= len;
+				switch (handle_line(one)) {
+				case 0:
+					running = 0;
+					break;
+				case 2:
+					waiting = 0;
+					break;
+				default:
 					break;
 				}
 			}
+			if (line_len == sizeof line - 1) {
+				line_len = 0; /* an overlong line: dropped */
+			}
 		}
 		/* Caught up with the wall clock: wait a little. */
-		if (avr->cycle >= (now_us() - start) * (F_CPU / 1000000ULL)) {
+		if (!waiting && idle) {
 			usleep(100);
 		}
 	}
 	uint64_t wall_us = now_us() - start;
 	fprintf(stderr, "uno_sim: %.3f s emulated in %.3f s\n", (double)avr->cycle / F_CPU,
 		(double)wall_us / 1e6);
-	printf("stack %u\n", min_sp == 0xffff ? 0 : RAMEND - min_sp);
-	printf("exit %s\n", reason);
-	fflush(stdout);
+	fprintf(events, "stack %u\n", min_sp == 0xffff ? 0 : RAMEND - min_sp);
+	fprintf(events, "exit %s\n", reason);
+	fflush(events);
 	return 0;
 }

@@ -697,3 +697,43 @@ fn rerun_flags_without_the_feature_say_how_to_get_it() {
     }
     assert!(!rrd.exists());
 }
+
+#[test]
+fn preset_paper_is_the_single_plane_rule_and_the_defaults_find_the_table() {
+    let frame = fixtures()
+        .join("cleargrasp_real_d435")
+        .join("000000123-opaque-depth-img-mm.png");
+    let normal = |extra: &[&str]| {
+        let out = exe()
+            .arg("detect")
+            .args(extra)
+            .arg(&frame)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        vec3(&lines(&out)[0]["plane"]["normal"])
+    };
+    // The table against a wall: Algorithm 1 as written takes the wall (normal along x) ...
+    let n = normal(&["--preset", "paper"]);
+    assert!(n[0] > 0.9, "paper preset: {n:?}");
+    // ... the defaults the table (normal up, y < 0), and a --set on top of the preset wins.
+    for extra in [
+        &[][..],
+        &["--preset", "paper", "--set", "plane.rule=support"],
+    ] {
+        let n = normal(extra);
+        assert!(n[1] < -0.6 && n[0].abs() < 0.2, "{extra:?}: {n:?}");
+    }
+    let out = exe()
+        .args(["detect", "--preset", "papr"])
+        .arg(&frame)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--preset") && err.contains("paper"), "{err}");
+}

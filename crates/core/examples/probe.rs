@@ -99,6 +99,23 @@ fn main() {
             d.target.map(|t| (t.id, t.centroid_mm.map(|v| v.round()))),
             d.timing_ms
         );
+        if std::env::var("PROBE_CANDIDATES").is_ok() {
+            let (c, k) = det.plane_candidates();
+            for (i, c) in c.iter().enumerate() {
+                println!(
+                    "  {} n={:?} d={:.0} inl={} up={:.2} stand={} rise={:.0} ext={:?} cen={:?}",
+                    if i == k { "*" } else { " " },
+                    c.fit.plane.normal.map(|v| (v * 1000.0).round() / 1000.0),
+                    c.fit.plane.d_mm,
+                    c.fit.inliers,
+                    c.up_cos,
+                    c.standing,
+                    c.rise_mm,
+                    c.extent_mm.map(|v| v.round()),
+                    c.centroid_mm.map(|v| v.round())
+                );
+            }
+        }
         if let Some(dir) = &labels_dir {
             let mut lab = Vec::new();
             det.label_image(&depth, &mut lab);

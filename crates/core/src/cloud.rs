@@ -37,6 +37,75 @@ pub struct PointCloud {
     counts: Vec<u32>,
 }
 
+/// Range-adaptive sampling (not in the paper): the decimation d and neighbourhood radius ε for
+/// a frame, from its median depth z̃ (valid pixels in `[z_min_mm, z_max_mm]`, sampled on a
+/// 4-pixel lattice) and focal length f (the mean of f_x, f_y), with s(d) = z̃·d / f the spacing of
+/// neighbouring points at z̃:
+///
+/// * d_range = max(1, ⌊ε·f / (r·z̃)⌋), the largest d with s(d) ≤ ε / r (r = `spacing_ratio`);
+/// * d_budget = max(`decimation`, ⌈√(W·H / `max_points`)⌉), the coarsest d for the point budget;
+/// * d = min(d_range, d_budget); ε' = max(ε, r·s(d)) (ε grows only when even d = 1 is too
+///   sparse, beyond z̃ = ε·f / r ≈ 5 m for f = 525).
+///
+/// A 640×480 frame at 0.3–0.9 m keeps d = 6 (f ≈ 615, ε = 20 mm); at 2 m d = 2; a 1280×720 D435
+/// frame at 0.6 m gets d = 11. With `range_adaptive` off, or no valid pixel, it returns
+/// (`decimation`, ε); with `decimation` = 1 (exact mode) d stays 1. Returns (d, ε' mm, z̃ mm).
+pub fn adaptive_sampling(
+    depth: &DepthImage,
+    intrinsics: &Intrinsics,
+    cfg: &CloudConfig,
+    epsilon_mm: f64,
+    hist: &mut Vec<u32>,
+) -> (u32, f64, f64) {
+    if !cfg.range_adaptive {
+        return (cfg.decimation.max(1), epsilon_mm, 0.0);
+    }
+    let mm_per_unit = depth.depth_unit_m * 1000.0;
+    let raw_min = (cfg.z_min_mm / mm_per_unit).ceil().clamp(1.0, 65535.0) as u16;
+    let raw_max = (cfg.z_max_mm / mm_per_unit).floor().clamp(0.0, 65535.0) as u16;
+    // Median by a histogram of 10 mm bins.
+    const BIN_MM: f64 = 10.0;
+    let bins = (cfg.z_max_mm / BIN_MM) as usize + 1;
+    hist.clear();
+    hist.resize(bins, 0);
+    let (w, h) = (depth.width as usize, depth.height as usize);
+    let mut count = 0u32;
+    for v in (0..h).step_by(4) {
+        for u in (0..w).step_by(4) {
+            let raw = depth.data[v * w + u];
+            if raw >= raw_min && raw <= raw_max {
+                let b = ((f64::from(raw) * mm_per_unit / BIN_MM) as usize).min(bins - 1);
+                hist[b] += 1;
+                count += 1;
+            }
+        }
+    }
+    if count == 0 {
+        return (cfg.decimation.max(1), epsilon_mm, 0.0);
+    }
+    let mut acc = 0u32;
+    let mut z_med = cfg.z_max_mm;
+    for (b, &c) in hist.iter().enumerate() {
+        acc += c;
+        if 2 * acc >= count {
+            z_med = (b as f64 + 0.5) * BIN_MM;
+            break;
+        }
+    }
+    let f = 0.5 * (intrinsics.fx + intrinsics.fy);
+    let r = cfg.spacing_ratio;
+    let d = if cfg.decimation <= 1 {
+        // Exact mode stays exact.
+        1
+    } else {
+        let d_range = ((epsilon_mm * f / (r * z_med)).floor() as u32).clamp(1, 64);
+        let budget = ((w * h) as f64 / cfg.max_points as f64).sqrt().ceil() as u32;
+        d_range.min(cfg.decimation.max(budget).clamp(1, 64))
+    };
+    let eps = epsilon_mm.max(r * z_med * f64::from(d) / f);
+    (d, eps, z_med)
+}
+
 impl PointCloud {
     /// Number of points N.
     pub fn len(&self) -> usize {
@@ -250,6 +319,145 @@ impl PointCloud {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::support::tests::{Block, TableScene};
+
+    /// A table seen at 45° from `range_mm` (to the look point), three 80 × 80 × 120 mm blocks
+    /// (half that below 600 mm, to stay in view) around the look point, 640×480 at f = 600 px.
+    fn scene_at(range_mm: f64) -> TableScene {
+        let h = range_mm * 45f64.to_radians().sin();
+        let y = h;
+        let s = (range_mm / 600.0).min(1.0);
+        let block = |x: f64, dy: f64| Block {
+            lo: [(x - 40.0) * s, y + (dy - 40.0) * s, 0.0],
+            hi: [(x + 40.0) * s, y + (dy + 40.0) * s, 120.0 * s],
+        };
+        TableScene {
+            height_mm: h,
+            pitch_deg: 45.0,
+            roll_deg: 0.0,
+            table_half_x_mm: 4000.0,
+            table_y_mm: [0.0, 8000.0],
+            floor_mm: 740.0,
+            wall_x_mm: None,
+            blocks: vec![block(-150.0, 0.0), block(0.0, 150.0), block(150.0, -100.0)],
+            width: 640,
+            height: 480,
+            f_px: 600.0,
+        }
+    }
+
+    /// Clusters of at least 30 points with the configuration `cfg`.
+    fn objects(scene: &TableScene, cfg: crate::DetectConfig) -> (usize, u32, f64) {
+        let (depth, intr) = scene.render();
+        let mut det = crate::Detector::new(cfg).unwrap();
+        let r = det.detect(&depth, &intr, &mut crate::NoClock).unwrap();
+        let n = r.clusters.iter().filter(|c| c.points >= 30).count();
+        let (d, eps) = det.sampling();
+        (n, d, eps)
+    }
+
+    #[test]
+    fn range_adaptive_sampling_finds_the_objects_from_0_3_to_3_m() {
+        for range_mm in [300.0, 600.0, 1000.0, 2000.0, 3000.0] {
+            let s = scene_at(range_mm);
+            let (n, d, eps) = objects(&s, crate::DetectConfig::default());
+            assert_eq!(
+                n, 3,
+                "{range_mm} mm: {n} objects at decimation {d}, ε {eps} mm"
+            );
+        }
+        // The paper's fixed decimation 6 loses them at 2–3 m (points ~20–30 mm apart > ε).
+        let mut fixed = crate::DetectConfig::default();
+        fixed.cloud.range_adaptive = false;
+        for range_mm in [2000.0, 3000.0] {
+            let (n, ..) = objects(&scene_at(range_mm), fixed.clone());
+            assert!(n < 3, "{range_mm} mm, fixed decimation: {n} objects");
+        }
+    }
+
+    #[test]
+    fn the_adaptive_rule() {
+        let cfg = CloudConfig::default();
+        let mut hist = Vec::new();
+        let flat = |w: u32, h: u32, z: u16| {
+            DepthImage::new(w, h, 0.001, vec![z; (w * h) as usize]).unwrap()
+        };
+        let i = |w: u32, h: u32, f: f64| Intrinsics {
+            width: w,
+            height: h,
+            fx: f,
+            fy: f,
+            cx: f64::from(w) / 2.0,
+            cy: f64::from(h) / 2.0,
+        };
+        // 640×480 at 0.8 m, f = 615: d = 6 as the paper; at 2 m, f = 525: d = 2.
+        let (d, e, z) = adaptive_sampling(
+            &flat(640, 480, 800),
+            &i(640, 480, 615.0),
+            &cfg,
+            20.0,
+            &mut hist,
+        );
+        assert_eq!((d, e), (6, 20.0), "z {z}");
+        let (d, e, _) = adaptive_sampling(
+            &flat(640, 480, 2000),
+            &i(640, 480, 525.0),
+            &cfg,
+            20.0,
+            &mut hist,
+        );
+        assert_eq!((d, e), (2, 20.0));
+        // 1280×720 D435 at 0.6 m: the point budget gives d = 11.
+        let (d, _, _) = adaptive_sampling(
+            &flat(1280, 720, 600),
+            &i(1280, 720, 921.0),
+            &cfg,
+            20.0,
+            &mut hist,
+        );
+        assert_eq!(d, 11);
+        // 8 m: even d = 1 is sparse, ε grows to keep r = 2 points per ε.
+        let (d, e, _) = adaptive_sampling(
+            &flat(640, 480, 8000),
+            &i(640, 480, 525.0),
+            &cfg,
+            20.0,
+            &mut hist,
+        );
+        assert_eq!(d, 1);
+        assert!((e - 2.0 * 8005.0 / 525.0).abs() < 0.1, "{e}");
+        // Exact mode stays exact; off = the fixed values.
+        let exact = CloudConfig {
+            decimation: 1,
+            ..cfg.clone()
+        };
+        assert_eq!(
+            adaptive_sampling(
+                &flat(1280, 720, 600),
+                &i(1280, 720, 921.0),
+                &exact,
+                20.0,
+                &mut hist
+            )
+            .0,
+            1
+        );
+        let off = CloudConfig {
+            range_adaptive: false,
+            ..cfg
+        };
+        assert_eq!(
+            adaptive_sampling(
+                &flat(640, 480, 2000),
+                &i(640, 480, 525.0),
+                &off,
+                20.0,
+                &mut hist
+            )
+            .0,
+            6
+        );
+    }
 
     fn intr(w: u32, h: u32) -> Intrinsics {
         Intrinsics {

@@ -35,6 +35,17 @@ pub struct CloudConfig {
     /// Voxel-grid downsampling edge, mm (0 = off): points of a voxel are replaced by their
     /// centroid, applied after decimation.
     pub voxel_mm: f64,
+    /// Range-adaptive sampling ([`crate::cloud::adaptive_sampling`]): the decimation and ε follow
+    /// the scene's median depth so that neighbouring points stay at most ε / `spacing_ratio`
+    /// apart (0.3–3 m scenes), and frames larger than 640×480 keep about `max_points` points.
+    /// Default on; off = the fixed `decimation` and `density.epsilon_mm` (the paper's form).
+    pub range_adaptive: bool,
+    /// Range-adaptive: ε over the largest allowed point spacing at the median depth. Default 2
+    /// (a flat surface then has ≥ π·2² ≈ 12 points within ε, above DBSCAN's μ = 10).
+    pub spacing_ratio: f64,
+    /// Range-adaptive: the point budget that sets the coarsest decimation of a large frame,
+    /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 8534 (640×480 at 6).
+    pub max_points: usize,
 }
 
 impl Default for CloudConfig {
@@ -45,6 +56,9 @@ impl Default for CloudConfig {
             border_crop_px: 0,
             decimation: 6,
             voxel_mm: 0.0,
+            range_adaptive: true,
+            spacing_ratio: 2.0,
+            max_points: 8534,
         }
     }
 }
@@ -95,6 +109,12 @@ pub struct ProsacConfig {
     /// Initial sampling range m₀ (eq. 6): hypotheses are drawn from the top m(n) = min(N, m₀ + n)
     /// points by confidence. Default 2000 (about 1/4 of a default 640×480 cloud): the densest points of a tabletop frame are object faces and plane intersections, so the table must be within reach of the first samples.
     pub m0: usize,
+    /// m₀ scaled to the cloud: the initial sampling range is max(`m0`, ⌈`m0_fraction` · N⌉)
+    /// (0 = the fixed `m0`, the paper's form). Default 0.25: `m0` = 2000 was sized for the
+    /// ~8.5k points of a decimated 640×480 frame (a quarter of them); with `cloud.decimation=1`
+    /// (~300k points) or 1280×720 frames the 2000 densest points all lie on one object face and
+    /// PROSAC never samples the table before `max_iterations`.
+    pub m0_fraction: f64,
     /// Plane threshold τ of eq. 1 ("PROSAC threshold"), mm: a point supports a plane when its
     /// distance (eq. 9) is at most this. Default 10 mm (Open3D's `distance_threshold = 0.01`).
     pub tau_mm: f64,
@@ -122,6 +142,7 @@ impl Default for ProsacConfig {
     fn default() -> Self {
         Self {
             m0: 2000,
+            m0_fraction: 0.25,
             tau_mm: 10.0,
             max_iterations: 1000,
             stop_rule: StopRule::ChumMatas,
@@ -132,6 +153,67 @@ impl Default for ProsacConfig {
             min_support: 500,
             refit: true,
             seed: 0,
+        }
+    }
+}
+
+/// Which plane is the table (step 3b, [`crate::support`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlaneRule {
+    /// The surface the objects stand on, among `plane.candidates` sequential PROSAC planes:
+    /// horizontal (by the image's up or an IMU's), with something standing on it, nearest the
+    /// camera. Default.
+    Support,
+    /// The paper's rule: the single PROSAC plane of maximum support π*.
+    Largest,
+}
+
+/// Step 3b: choosing the support plane among several plane hypotheses ([`crate::support`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlaneConfig {
+    /// See [`PlaneRule`]. Default `support`.
+    pub rule: PlaneRule,
+    /// Planes fitted in sequence, each by PROSAC on the points the earlier ones leave. Default 3
+    /// (table, wall, floor).
+    pub candidates: usize,
+    /// Up in the image when no IMU gives gravity, `[x, y, 0]` in the camera frame (x right,
+    /// y down; z is ignored): default `[0, -1, 0]`, the image's top (a camera held upright, at any
+    /// pitch). A camera mounted rotated by 90° on the wrist gives `[1, 0, 0]` or `[-1, 0, 0]`.
+    pub up: [f64; 3],
+    /// Without an IMU, a support plane's normal points, in the image, within this angle of
+    /// `up`, degrees. Default 45 (the camera's roll; a side wall is at ~90°).
+    pub max_roll_deg: f64,
+    /// With an IMU's up ([`crate::Detector::set_up_hint`]), a support plane's normal is within
+    /// this angle of it, degrees. Default 30.
+    pub max_tilt_deg: f64,
+    /// Candidates with less support than this fraction of the largest horizontal one are not
+    /// support planes (a box top, a book). Default 0.1.
+    pub min_support_ratio: f64,
+    /// Height band above a plane in which points count as standing on it, mm (and the height
+    /// above the support beyond which a rejected plane is background). Default 300.
+    pub stand_height_mm: f64,
+    /// A rejected plane larger than this along both its axes is background (a wall, the floor),
+    /// not an object face, mm. Default 250 (the paper's objects are smaller).
+    pub max_object_mm: f64,
+    /// A plane holds objects when at least this many points stand on it. Default 30 (the
+    /// smallest target, `target.min_cluster_points`).
+    pub min_standing_points: usize,
+}
+
+impl Default for PlaneConfig {
+    fn default() -> Self {
+        Self {
+            rule: PlaneRule::Support,
+            candidates: 3,
+            up: [0.0, -1.0, 0.0],
+            max_roll_deg: 45.0,
+            max_tilt_deg: 30.0,
+            min_support_ratio: 0.1,
+            stand_height_mm: 300.0,
+            max_object_mm: 250.0,
+            min_standing_points: 30,
         }
     }
 }
@@ -245,6 +327,8 @@ pub struct DetectConfig {
     pub density: DensityConfig,
     /// Step 3, eq. 6–9.
     pub prosac: ProsacConfig,
+    /// Step 3b: which plane is the table.
+    pub plane: PlaneConfig,
     /// Step 4.
     pub residual: ResidualConfig,
     /// Step 5.
@@ -361,6 +445,48 @@ impl DetectConfig {
         Ok(out)
     }
 
+    /// The named presets and what each is, for `--preset` help and errors.
+    pub const PRESETS: [(&'static str, &'static str); 2] = [
+        (
+            "default",
+            "the defaults (support plane, range-adaptive sampling, ...)",
+        ),
+        (
+            "paper",
+            "Algorithm 1 as written, without the departures the defaults make",
+        ),
+    ];
+
+    /// The overrides (`section.key=value`, as `--set` takes them) that turn the defaults into
+    /// preset `name`. `paper` is Algorithm 1 as the paper writes it: the single PROSAC plane of
+    /// maximum support (`plane.rule = "largest"`), the fixed decimation and ε
+    /// (`cloud.range_adaptive = false`), the fixed m₀ (`prosac.m0_fraction = 0`), no least-squares
+    /// refit, no far-side drop, and no minimum sizes beyond what the algorithm itself needs (a
+    /// plane of 3 points, a frame of 3 points, a target cluster of 1 point).
+    pub fn preset_overrides(name: &str) -> Result<&'static [&'static str], String> {
+        match name {
+            "default" => Ok(&[]),
+            "paper" => Ok(&[
+                "plane.rule=\"largest\"",
+                "cloud.range_adaptive=false",
+                "prosac.m0_fraction=0",
+                "prosac.refit=false",
+                "prosac.min_support=3",
+                "residual.drop_far_side=false",
+                "target.min_cluster_points=1",
+                "min_valid_points=3",
+            ]),
+            other => Err(format!(
+                "unknown preset `{other}`; expected one of: {}",
+                Self::PRESETS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+
     /// The DBSCAN radius in effect, mm.
     pub fn dbscan_epsilon_mm(&self) -> f64 {
         self.dbscan.epsilon_mm.unwrap_or(self.density.epsilon_mm)
@@ -394,6 +520,18 @@ impl DetectConfig {
             c.voxel_mm,
         )?;
         check(
+            c.spacing_ratio.is_finite() && c.spacing_ratio >= 1.0 && c.spacing_ratio <= 10.0,
+            "cloud.spacing_ratio",
+            "a value in 1..=10",
+            c.spacing_ratio,
+        )?;
+        check(
+            c.max_points >= 100,
+            "cloud.max_points",
+            "an integer >= 100",
+            c.max_points,
+        )?;
+        check(
             c.border_crop_px <= 4096,
             "cloud.border_crop_px",
             "at most 4096",
@@ -421,6 +559,12 @@ impl DetectConfig {
         )?;
         let p = &self.prosac;
         check(p.m0 >= 3, "prosac.m0", "an integer >= 3", p.m0)?;
+        check(
+            p.m0_fraction.is_finite() && (0.0..=1.0).contains(&p.m0_fraction),
+            "prosac.m0_fraction",
+            "a fraction in [0, 1] (0 = the fixed prosac.m0)",
+            p.m0_fraction,
+        )?;
         check(
             finite_pos(p.tau_mm),
             "prosac.tau_mm",
@@ -452,6 +596,50 @@ impl DetectConfig {
             "an integer >= 3",
             p.min_support,
         )?;
+        let pl = &self.plane;
+        check(
+            (1..=8).contains(&pl.candidates),
+            "plane.candidates",
+            "an integer in 1..=8",
+            pl.candidates,
+        )?;
+        check(
+            crate::support::unit([pl.up[0], pl.up[1], 0.0]).is_some()
+                && pl.up.iter().all(|c| c.is_finite()),
+            "plane.up",
+            "a finite vector [x, y, z] with (x, y) non-zero (the image's up, camera frame)",
+            format!("{:?}", pl.up),
+        )?;
+        check(
+            pl.max_roll_deg.is_finite() && pl.max_roll_deg > 0.0 && pl.max_roll_deg <= 90.0,
+            "plane.max_roll_deg",
+            "an angle in (0, 90] degrees",
+            pl.max_roll_deg,
+        )?;
+        check(
+            pl.max_tilt_deg.is_finite() && pl.max_tilt_deg > 0.0 && pl.max_tilt_deg <= 90.0,
+            "plane.max_tilt_deg",
+            "an angle in (0, 90] degrees",
+            pl.max_tilt_deg,
+        )?;
+        check(
+            pl.min_support_ratio.is_finite() && (0.0..=1.0).contains(&pl.min_support_ratio),
+            "plane.min_support_ratio",
+            "a fraction in [0, 1]",
+            pl.min_support_ratio,
+        )?;
+        check(
+            finite_pos(pl.stand_height_mm),
+            "plane.stand_height_mm",
+            "a finite value > 0 (mm)",
+            pl.stand_height_mm,
+        )?;
+        check(
+            finite_pos(pl.max_object_mm),
+            "plane.max_object_mm",
+            "a finite value > 0 (mm)",
+            pl.max_object_mm,
+        )?;
         let l = &self.control;
         check(
             l.tau_mm.is_finite() && l.tau_mm >= 200.0 && l.tau_mm <= 10000.0,
@@ -476,6 +664,7 @@ impl Default for DetectConfig {
             cloud: CloudConfig::default(),
             density: DensityConfig::default(),
             prosac: ProsacConfig::default(),
+            plane: PlaneConfig::default(),
             residual: ResidualConfig::default(),
             dbscan: DbscanConfig::default(),
             target: TargetConfig::default(),
@@ -570,6 +759,33 @@ mod tests {
         assert!(e.contains("density.epsilon_mm"), "{e}");
         let e = DetectConfig::from_toml_str("[prosac]\nbogus = 1\n").unwrap_err();
         assert!(e.contains("bogus"), "{e}");
+    }
+
+    #[test]
+    fn the_paper_preset_is_algorithm_1_as_written() {
+        let o: Vec<String> = DetectConfig::preset_overrides("paper")
+            .unwrap()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let c = DetectConfig::from_toml_with_overrides("", &o).unwrap();
+        assert_eq!(c.plane.rule, PlaneRule::Largest);
+        assert!(!c.cloud.range_adaptive && !c.prosac.refit && !c.residual.drop_far_side);
+        assert_eq!(c.prosac.m0_fraction, 0.0);
+        assert_eq!(c.prosac.m0, 2000);
+        assert_eq!(
+            (
+                c.prosac.min_support,
+                c.target.min_cluster_points,
+                c.min_valid_points
+            ),
+            (3, 1, 3)
+        );
+        assert!(DetectConfig::preset_overrides("default")
+            .unwrap()
+            .is_empty());
+        let e = DetectConfig::preset_overrides("papr").unwrap_err();
+        assert!(e.contains("papr") && e.contains("paper"), "{e}");
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! | depth → point cloud | [`cloud`] | eq. 3 |
 //! | ε-neighbourhood density ρ, confidence w | [`density`] | eq. 4–5 |
 //! | PROSAC plane | [`prosac`] | eq. 6–9 |
+//! | support plane among several PROSAC planes | [`support`] | (not in the paper) |
 //! | residual H_t, DBSCAN (ε, μ) | [`dbscan`] | Section II-C |
 //! | PCA centroid, scene graph G_t, target | [`pca`], [`target`] | eq. 14 |
 //! | control law | [`target::control_state`] | eq. 15 |
@@ -30,6 +31,7 @@ pub mod pipeline;
 pub mod prosac;
 pub mod rng;
 pub mod scene;
+pub mod support;
 pub mod target;
 
 pub use config::DetectConfig;

@@ -1,7 +1,7 @@
 //! Algorithm 1 end to end, with buffers reused from frame to frame.
 
 use crate::cloud::PointCloud;
-use crate::config::DetectConfig;
+use crate::config::{CloudConfig, DetectConfig};
 use crate::dbscan::{Dbscan, NOISE};
 use crate::density::Density;
 use crate::error::CoreError;
@@ -10,6 +10,7 @@ use crate::grid::Grid;
 use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
 use crate::scene::{Cluster, Detection, Edge, StageTimes, Status};
+use crate::support::{unit, SupportSearch};
 use crate::target::{control_state, select_target};
 use crate::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
 
@@ -37,7 +38,14 @@ pub struct Detector {
     grid: Grid,
     density: Density,
     prosac: Prosac,
+    support: SupportSearch,
+    /// Up direction from an IMU (camera frame, unit), replacing `plane.up` while set.
+    up_hint: Option<[f64; 3]>,
     dbscan: Dbscan,
+    /// Depth histogram of the range-adaptive rule.
+    depth_hist: Vec<u32>,
+    /// ε of the last frame, mm (`density.epsilon_mm`, or the range-adaptive one).
+    epsilon_mm: f64,
     /// Label of each point of the last frame.
     point_labels: Vec<u16>,
     /// Indices (into the cloud) of the residual H_t.
@@ -65,7 +73,11 @@ impl Detector {
             grid: Grid::default(),
             density: Density::default(),
             prosac: Prosac::default(),
+            support: SupportSearch::default(),
+            up_hint: None,
             dbscan: Dbscan::default(),
+            depth_hist: Vec::new(),
+            epsilon_mm: 0.0,
             point_labels: Vec::new(),
             residual: Vec::new(),
             hx: Vec::new(),
@@ -80,6 +92,36 @@ impl Detector {
     /// The configuration in use.
     pub fn config(&self) -> &DetectConfig {
         &self.config
+    }
+
+    /// Sets the up direction (camera frame: x right, y down, z forward) for the following frames,
+    /// e.g. minus the gravity an IMU's accelerometer measures (a D435i/D455 `accel` stream at
+    /// rest reads +9.81 m/s² along up); `None` returns to `plane.up`. A zero or non-finite
+    /// vector is refused.
+    pub fn set_up_hint(&mut self, up: Option<[f64; 3]>) -> Result<(), CoreError> {
+        self.up_hint = match up {
+            None => None,
+            Some(v) => Some(unit(v).filter(|_| v.iter().all(|c| c.is_finite())).ok_or(
+                CoreError::InvalidConfig {
+                    field: "up hint",
+                    expected: "a finite, non-zero vector [x, y, z] (camera frame)",
+                    value: format!("{v:?}"),
+                },
+            )?),
+        };
+        Ok(())
+    }
+
+    /// The plane candidates of the support search of the last frame (the first is PROSAC's π*
+    /// on the whole cloud) and the index of the chosen one.
+    pub fn plane_candidates(&self) -> (&[crate::support::Candidate], usize) {
+        (&self.support.candidates, self.support.chosen)
+    }
+
+    /// The decimation and ε (mm) the last frame was processed with: the configured ones, or
+    /// those of the range-adaptive rule ([`crate::cloud::adaptive_sampling`]).
+    pub fn sampling(&self) -> (u32, f64) {
+        (self.cloud.decimation(), self.epsilon_mm)
     }
 
     /// The point cloud of the last frame.
@@ -121,7 +163,21 @@ impl Detector {
 
         // Step 1 (eq. 3).
         self.density.clear();
-        self.cloud.build(depth, intrinsics, &cfg.cloud);
+        self.support.candidates.clear();
+        // Range-adaptive decimation and ε (`cloud.range_adaptive`).
+        let (decimation, eps_mm, _) = crate::cloud::adaptive_sampling(
+            depth,
+            intrinsics,
+            &cfg.cloud,
+            cfg.density.epsilon_mm,
+            &mut self.depth_hist,
+        );
+        let cloud_cfg = CloudConfig {
+            decimation,
+            ..cfg.cloud.clone()
+        };
+        self.epsilon_mm = eps_mm;
+        self.cloud.build(depth, intrinsics, &cloud_cfg);
         let n = self.cloud.len();
         self.point_labels.clear();
         self.point_labels.resize(n, LABEL_NONE);
@@ -149,7 +205,7 @@ impl Detector {
         }
 
         // Step 2 (eq. 4–5).
-        let eps = cfg.density.epsilon_mm as f32;
+        let eps = eps_mm as f32;
         self.grid
             .build(&self.cloud.x, &self.cloud.y, &self.cloud.z, eps);
         self.density.compute(&mut self.grid);
@@ -176,6 +232,19 @@ impl Detector {
             det.timing_ms = times;
             return Ok(det);
         };
+        // Step 3b: the support plane among several hypotheses (`plane.rule`).
+        let fit = self.support.choose(
+            &self.cloud.x,
+            &self.cloud.y,
+            &self.cloud.z,
+            &self.density.order,
+            fit,
+            self.up_hint,
+            cfg,
+            &mut self.prosac,
+        );
+        let t3 = clock.now_ns();
+        times.prosac = ms(t2, t3);
         det.plane = Some(fit);
 
         // Step 4: H_t = P \ π* (and, optionally, without the far side of the plane).
@@ -197,7 +266,7 @@ impl Detector {
             let s = a * x + b * y + c * z + d;
             if s.abs() <= tau {
                 self.point_labels[i] = LABEL_PLANE;
-            } else if s < 0.0 && drop_far {
+            } else if (s < 0.0 && drop_far) || self.support.is_background(i) {
                 self.point_labels[i] = LABEL_NONE;
             } else {
                 self.residual.push(i as u32);
@@ -214,7 +283,7 @@ impl Detector {
             &self.hx,
             &self.hy,
             &self.hz,
-            cfg.dbscan_epsilon_mm() as f32,
+            (cfg.dbscan_epsilon_mm() * eps_mm / cfg.density.epsilon_mm) as f32,
             cfg.dbscan.mu,
         );
         let t5 = clock.now_ns();

@@ -90,6 +90,13 @@ pub fn support(x: &[f32], y: &[f32], z: &[f32], plane: &Plane, tau: f32, beat: u
     count
 }
 
+/// The initial sampling range m₀ of eq. 6 for a cloud of `n` points: `prosac.m0`, raised to
+/// ⌈`prosac.m0_fraction` · n⌉ on large clouds, at most n.
+pub fn initial_range(cfg: &ProsacConfig, n: usize) -> usize {
+    let scaled = (cfg.m0_fraction * n as f64).ceil() as usize;
+    cfg.m0.max(scaled).min(n).max(3)
+}
+
 /// Inverse of the standard normal CDF (Acklam's rational approximation, |error| < 1.2e-9).
 pub fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [
@@ -152,7 +159,7 @@ impl Prosac {
             return None;
         }
         let tau = cfg.tau_mm as f32;
-        let m0 = cfg.m0.min(n_pts).max(3);
+        let m0 = initial_range(cfg, n_pts);
         self.prepare_checkpoints(m0, n_pts, cfg);
         let mut rng = Rng::new(cfg.seed);
         let mut best: Option<(Plane, usize)> = None;

@@ -28,6 +28,10 @@ pub struct FrameOptions {
     /// Override one parameter, e.g. `--set prosac.tau_mm=8` (repeatable; applied after --config).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Start from a named configuration: `paper` (Algorithm 1 as written) or `default`;
+    /// --config and --set apply on top of it.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
     /// Intrinsics JSON (RealSense, Open3D or the project's shared form). Without it,
     /// `NAME.json` or `intrinsics.json` beside each frame is used.
     #[arg(long, value_name = "FILE")]
@@ -47,7 +51,7 @@ impl FrameOptions {
                 "--depth-unit: expected metres per depth unit (> 0), got {u}"
             );
         }
-        load_config(self.config.as_deref(), &self.set)
+        load_config(self.config.as_deref(), self.preset.as_deref(), &self.set)
     }
 
     /// The `--intrinsics` file, if one was given.
@@ -94,25 +98,72 @@ impl Clock for Wall {
     }
 }
 
-/// Reads the detector configuration: the `--config` file (if any), then the `--set` overrides.
-pub fn load_config(config: Option<&Path>, set: &[String]) -> anyhow::Result<DetectConfig> {
-    load_config_named(config, set, &|_| "--set")
+/// Reads the detector configuration: the `--preset` (if any), the `--config` file (if any),
+/// then the `--set` overrides.
+pub fn load_config(
+    config: Option<&Path>,
+    preset: Option<&str>,
+    set: &[String],
+) -> anyhow::Result<DetectConfig> {
+    load_config_named(config, preset, set, &|_| "--set")
 }
 
 /// [`load_config`] with overrides from several flags: `flag_of(i)` names the flag override `i`
-/// came from (`--set`, `--sweep`), for the error message.
+/// came from (`--set`, `--sweep`), for the error message. A preset's settings come first; a
+/// file's keys override them (the preset is applied as overrides of the file's keys it does not
+/// give).
 pub fn load_config_named(
     config: Option<&Path>,
+    preset: Option<&str>,
     overrides: &[String],
     flag_of: &dyn Fn(usize) -> &'static str,
 ) -> anyhow::Result<DetectConfig> {
+    let preset_overrides: &[&str] = match preset {
+        Some(name) => {
+            DetectConfig::preset_overrides(name).map_err(|e| anyhow::anyhow!("--preset: {e}"))?
+        }
+        None => &[],
+    };
+    if !preset_overrides.is_empty() {
+        let text = match config {
+            Some(p) => std::fs::read_to_string(p)
+                .with_context(|| format!("reading config {}", p.display()))?,
+            None => String::new(),
+        };
+        // The file's own keys win over the preset's.
+        let given = DetectConfig::given_keys(&text, &[]).unwrap_or_default();
+        let mut all: Vec<String> = preset_overrides
+            .iter()
+            .filter(|o| !given.iter().any(|k| o.starts_with(&format!("{k}="))))
+            .map(|o| o.to_string())
+            .collect();
+        let n_preset = all.len();
+        all.extend(overrides.iter().cloned());
+        let flag = move |i: usize| {
+            if i < n_preset {
+                "--preset"
+            } else {
+                flag_of(i - n_preset)
+            }
+        };
+        return load_config_text(config, &text, &all, &flag);
+    }
     let text = match config {
         Some(p) => {
             std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
         }
         None => String::new(),
     };
-    DetectConfig::from_toml_with_overrides_at(&text, overrides).map_err(|e| {
+    load_config_text(config, &text, overrides, flag_of)
+}
+
+fn load_config_text(
+    config: Option<&Path>,
+    text: &str,
+    overrides: &[String],
+    flag_of: &dyn Fn(usize) -> &'static str,
+) -> anyhow::Result<DetectConfig> {
+    DetectConfig::from_toml_with_overrides_at(text, overrides).map_err(|e| {
         match (e.index, config) {
             // An override's error is about that flag, not the file.
             (Some(i), _) => anyhow::anyhow!("{} {}: {}", flag_of(i), overrides[i], e.message),

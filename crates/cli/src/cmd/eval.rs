@@ -46,6 +46,10 @@ pub struct GraspArgs {
     /// Override one detector parameter (repeatable; after --config).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
+    /// `default`; --config and --set apply on top of it.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
     /// Controller parameters (TOML, as for `exograsp run --control`).
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
@@ -88,6 +92,10 @@ pub struct Common {
     /// Override one parameter, e.g. `--set prosac.tau_mm=8` (repeatable; after --config).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
+    /// `default`; --config and --set apply on top of it.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
     /// Evaluate once per value: `--sweep prosac.tau_mm=6,8,10` (repeatable: every combination).
     #[arg(long = "sweep", value_name = "KEY=V1,V2,...")]
     pub sweep: Vec<String>,
@@ -192,7 +200,7 @@ fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
         "--identity-gate-mm: expected a distance > 0, got {}",
         a.identity_gate_mm
     );
-    let detect = crate::cmd::detect::load_config(a.config.as_deref(), &a.set)?;
+    let detect = crate::cmd::detect::load_config(a.config.as_deref(), a.preset.as_deref(), &a.set)?;
     let mut controller = crate::cmd::run::controller_config(a.control.as_deref(), a.target_rule)?;
     // Unattended: armed as soon as the system is healthy, released by the hold time.
     controller.start_armed = true;
@@ -282,7 +290,12 @@ fn detector(c: &Common, overrides: &[String]) -> anyhow::Result<(DetectConfig, D
     // A setting's overrides are the `--set` ones, then one per `--sweep`.
     let n_set = c.set.len();
     let flag_of = move |i: usize| if i < n_set { "--set" } else { "--sweep" };
-    let cfg = crate::cmd::detect::load_config_named(c.config.as_deref(), overrides, &flag_of)?;
+    let cfg = crate::cmd::detect::load_config_named(
+        c.config.as_deref(),
+        c.preset.as_deref(),
+        overrides,
+        &flag_of,
+    )?;
     let det = Detector::new(cfg.clone())?;
     Ok((cfg, det))
 }

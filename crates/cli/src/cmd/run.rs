@@ -123,6 +123,10 @@ pub struct Args {
     /// Override one detector parameter, e.g. `--set cloud.decimation=3` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
+    /// `default`; --config and --set apply on top of it.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
     /// Controller parameters (TOML, the sections of ControllerConfig: vision, cycle, servo,
     /// supervisor, …).
     #[arg(long, value_name = "FILE")]
@@ -291,7 +295,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
     check_positive("--hold-s", a.hold_s)?;
     check_positive("--depth-unit", a.depth_unit)?;
     a.rerun.check_available()?;
-    let detect = super::detect::load_config(a.config.as_deref(), &a.set)?;
+    let detect = super::detect::load_config(a.config.as_deref(), a.preset.as_deref(), &a.set)?;
     let mut controller = controller_config(a.control.as_deref(), a.target_rule)?;
     apply_control_law(&mut controller, &detect, a)?;
     controller.mode = match a.mode {

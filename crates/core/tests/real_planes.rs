@@ -1,0 +1,87 @@
+//! The support plane on real frames: the ClearGrasp RealSense D435 fixtures (1280×720, a table
+//! against a wall; `fixtures/cleargrasp_real_d435/MANIFEST.md`).
+
+use exograsp_core::config::PlaneRule;
+use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics, NoClock, Status};
+
+const FRAMES: [&str; 4] = ["000000080", "000000123", "000000130", "000000153"];
+
+fn load(name: &str) -> DepthImage {
+    let path = format!(
+        "{}/../../fixtures/cleargrasp_real_d435/{name}-depth-img-mm.png",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let file = std::fs::File::open(&path).expect("fixture frame");
+    let mut r = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .expect("png header");
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).expect("png data");
+    let data = buf[..info.buffer_size()]
+        .chunks_exact(2)
+        .map(|c| u16::from_be_bytes([c[0], c[1]]))
+        .collect();
+    DepthImage::new(info.width, info.height, 0.001, data).expect("depth")
+}
+
+fn intrinsics() -> Intrinsics {
+    Intrinsics {
+        width: 1280,
+        height: 720,
+        fx: 921.0,
+        fy: 921.0,
+        cx: 642.0,
+        cy: 359.0,
+    }
+}
+
+/// The plane's normal, or a panic naming the frame.
+fn normal(cfg: &DetectConfig, name: &str) -> [f64; 3] {
+    let mut det = Detector::new(cfg.clone()).unwrap();
+    let r = det
+        .detect(&load(name), &intrinsics(), &mut NoClock)
+        .unwrap();
+    assert_ne!(r.status, Status::NoPlane, "{name}: {:?}", r.reason);
+    r.plane.unwrap().plane.normal
+}
+
+/// The table's normal points up and towards the camera: n_y < −0.6 (y is down). The wall's is
+/// about (0.97, 0.19, −0.16).
+fn is_table(n: [f64; 3]) -> bool {
+    n[1] < -0.6 && n[0].abs() < 0.2
+}
+
+fn frames() -> impl Iterator<Item = String> {
+    FRAMES
+        .iter()
+        .flat_map(|f| [format!("{f}-opaque"), format!("{f}-transparent")])
+}
+
+#[test]
+fn every_cleargrasp_frame_gets_the_table_at_the_paper_decimation() {
+    let mut cfg = DetectConfig::default();
+    cfg.cloud.range_adaptive = false;
+    cfg.prosac.m0_fraction = 0.0;
+    for name in frames() {
+        let n = normal(&cfg, &name);
+        assert!(is_table(n), "{name}: plane normal {n:?} is not the table");
+    }
+    // The paper's single-plane rule on the same clouds takes the wall on 123 and 130.
+    cfg.plane.rule = PlaneRule::Largest;
+    for name in ["000000123-opaque", "000000130-transparent"] {
+        let n = normal(&cfg, name);
+        assert!(
+            n[0] > 0.9,
+            "{name}: expected the wall with the paper's rule, got {n:?}"
+        );
+    }
+}
+
+#[test]
+fn every_cleargrasp_frame_gets_the_table_with_the_defaults() {
+    let cfg = DetectConfig::default();
+    for name in frames() {
+        let n = normal(&cfg, &name);
+        assert!(is_table(n), "{name}: plane normal {n:?} is not the table");
+    }
+}

@@ -103,7 +103,7 @@ fn main() {
             let (c, k) = det.plane_candidates();
             for (i, c) in c.iter().enumerate() {
                 println!(
-                    "  {} n={:?} d={:.0} inl={} up={:.2} stand={} rise={:.0} ext={:?} cen={:?}",
+                    "  {} n={:?} d={:.0} inl={} up={:.2} stand={} rise={:.0} cen={:?}",
                     if i == k { "*" } else { " " },
                     c.fit.plane.normal.map(|v| (v * 1000.0).round() / 1000.0),
                     c.fit.plane.d_mm,
@@ -111,7 +111,6 @@ fn main() {
                     c.up_cos,
                     c.standing,
                     c.rise_mm,
-                    c.extent_mm.map(|v| v.round()),
                     c.centroid_mm.map(|v| v.round())
                 );
             }

@@ -194,9 +194,6 @@ pub struct PlaneConfig {
     /// Height band above a plane in which points count as standing on it, mm (and the height
     /// above the support beyond which a rejected plane is background). Default 300.
     pub stand_height_mm: f64,
-    /// A rejected plane larger than this along both its axes is background (a wall, the floor),
-    /// not an object face, mm. Default 250 (the paper's objects are smaller).
-    pub max_object_mm: f64,
     /// A plane holds objects when at least this many points stand on it. Default 30 (the
     /// smallest target, `target.min_cluster_points`).
     pub min_standing_points: usize,
@@ -212,7 +209,6 @@ impl Default for PlaneConfig {
             max_tilt_deg: 30.0,
             min_support_ratio: 0.1,
             stand_height_mm: 300.0,
-            max_object_mm: 250.0,
             min_standing_points: 30,
         }
     }
@@ -633,12 +629,6 @@ impl DetectConfig {
             "plane.stand_height_mm",
             "a finite value > 0 (mm)",
             pl.stand_height_mm,
-        )?;
-        check(
-            finite_pos(pl.max_object_mm),
-            "plane.max_object_mm",
-            "a finite value > 0 (mm)",
-            pl.max_object_mm,
         )?;
         let l = &self.control;
         check(

@@ -27,9 +27,10 @@
 //! 3. without such a candidate, the horizontal one of largest support; without a horizontal
 //!    candidate, the first plane (the paper's π*).
 //!
-//! The rejected candidates that rise more than `plane.stand_height_mm` above the chosen support,
-//! or extend more than `plane.max_object_mm` along both their axes (walls, cupboard sides, a
-//! floor beside the table), are background: their inliers leave the residual H_t.
+//! The rejected candidates that rise more than `plane.stand_height_mm` above the chosen support
+//! (walls, cupboard sides) are background: their inliers leave the residual H_t. (A rule by the
+//! candidate's extent was tried and dropped: a plane's inliers take in coplanar faces of several
+//! boxes, and it removed object faces on mOSD, 0.867 → 0.800 target accuracy.)
 //!
 //! [`PlaneRule::Largest`] is the paper's rule: one PROSAC run, its π*.
 
@@ -55,8 +56,6 @@ pub struct Candidate {
     pub standing: usize,
     /// Largest height of its inliers above the chosen support, mm (0 for the chosen one).
     pub rise_mm: f64,
-    /// Extent of its inliers along two in-plane axes, mm (0 for the chosen one).
-    pub extent_mm: [f64; 2],
     /// Centroid of the points it explains (its inliers among the points no earlier candidate
     /// explained), mm.
     pub centroid_mm: [f64; 3],
@@ -270,41 +269,20 @@ impl SupportSearch {
         };
         self.chosen = chosen;
 
-        // Rise and extent of the other candidates: walls are background.
+        // Rise of the other candidates above the chosen support: walls are background.
         let support = self.candidates[chosen].fit.plane;
         let k_all = self.candidates.len();
         let mut rise = [0f32; 8];
-        let mut lo = [[f32::MAX; 2]; 8];
-        let mut hi = [[f32::MIN; 2]; 8];
-        let mut basis = [[[0f32; 3]; 2]; 8];
-        for (k, c) in self.candidates.iter().enumerate() {
-            let (u, v) = in_plane_basis(c.fit.plane.normal);
-            basis[k] = [u, v];
-        }
         for i in 0..n {
             let o = self.owner[i] as usize;
             if o != 0 && o - 1 != chosen {
-                let k = o - 1;
-                rise[k] = rise[k].max(signed(&support, x[i], y[i], z[i]));
-                for (a, b) in basis[k].iter().enumerate() {
-                    let s = b[0] * x[i] + b[1] * y[i] + b[2] * z[i];
-                    lo[k][a] = lo[k][a].min(s);
-                    hi[k][a] = hi[k][a].max(s);
-                }
+                rise[o - 1] = rise[o - 1].max(signed(&support, x[i], y[i], z[i]));
             }
         }
-        let big = pc.max_object_mm as f32;
         for k in 0..k_all {
-            let c = &mut self.candidates[k];
-            c.rise_mm = f64::from(rise[k]);
-            c.extent_mm = [
-                f64::from((hi[k][0] - lo[k][0]).max(0.0)),
-                f64::from((hi[k][1] - lo[k][1]).max(0.0)),
-            ];
-            let larger_than_objects = hi[k][0] - lo[k][0] > big && hi[k][1] - lo[k][1] > big;
-            self.background.push(
-                k != chosen && (f64::from(rise[k]) > pc.stand_height_mm || larger_than_objects),
-            );
+            self.candidates[k].rise_mm = f64::from(rise[k]);
+            self.background
+                .push(k != chosen && f64::from(rise[k]) > pc.stand_height_mm);
         }
         let mut fit = self.candidates[chosen].fit;
         if chosen != 0 {
@@ -351,7 +329,6 @@ impl SupportSearch {
             up_cos,
             standing: 0,
             rise_mm: 0.0,
-            extent_mm: [0.0; 2],
             centroid_mm: [sum[0] / m, sum[1] / m, sum[2] / m],
         });
     }

@@ -48,7 +48,7 @@ pub struct PointCloud {
 ///   sparse, beyond z̃ = ε·f / r ≈ 5 m for f = 525).
 ///
 /// A 640×480 frame at 0.3–0.9 m keeps d = 6 (f ≈ 615, ε = 20 mm); at 2 m d = 2; a 1280×720 D435
-/// frame at 0.6 m gets d = 11. With `range_adaptive` off, or no valid pixel, it returns
+/// frame at 0.6 m keeps d = 6 (d = 11 with `max_points` = 8534). With `range_adaptive` off, or no valid pixel, it returns
 /// (`decimation`, ε); with `decimation` = 1 (exact mode) d stays 1. Returns (d, ε' mm, z̃ mm).
 pub fn adaptive_sampling(
     depth: &DepthImage,
@@ -407,11 +407,23 @@ mod tests {
             &mut hist,
         );
         assert_eq!((d, e), (2, 20.0));
-        // 1280×720 D435 at 0.6 m: the point budget gives d = 11.
+        // 1280×720 D435 at 0.6 m: d = 6 by default; the point budget of a 640×480 frame gives 11.
         let (d, _, _) = adaptive_sampling(
             &flat(1280, 720, 600),
             &i(1280, 720, 921.0),
             &cfg,
+            20.0,
+            &mut hist,
+        );
+        assert_eq!(d, 6);
+        let small = CloudConfig {
+            max_points: 8534,
+            ..cfg.clone()
+        };
+        let (d, _, _) = adaptive_sampling(
+            &flat(1280, 720, 600),
+            &i(1280, 720, 921.0),
+            &small,
             20.0,
             &mut hist,
         );

@@ -44,7 +44,9 @@ pub struct CloudConfig {
     /// (a flat surface then has ≥ π·2² ≈ 12 points within ε, above DBSCAN's μ = 10).
     pub spacing_ratio: f64,
     /// Range-adaptive: the point budget that sets the coarsest decimation of a large frame,
-    /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 8534 (640×480 at 6).
+    /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 25600 (1280×720 keeps
+    /// decimation 6, 1920×1080 gets 9). 8534 (640×480 at 6) makes 1280×720 frames decimation 11
+    /// and ~3× faster, but loses the only target of ClearGrasp 000000153-transparent.
     pub max_points: usize,
 }
 
@@ -58,7 +60,7 @@ impl Default for CloudConfig {
             voxel_mm: 0.0,
             range_adaptive: true,
             spacing_ratio: 2.0,
-            max_points: 8534,
+            max_points: 25600,
         }
     }
 }

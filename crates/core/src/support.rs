@@ -21,8 +21,8 @@
 //!    which something stands —
 //!    at least `plane.min_standing_points` points between τ and `plane.stand_height_mm` above it
 //!    whose foot falls inside the plane's footprint (the region its inliers enclose, holes under
-//!    the objects filled) — and which is not itself an object's top (a plane parallel to another
-//!    horizontal candidate and at most `plane.stand_height_mm` above it: a box with something
+//!    the objects filled) — and which is not itself an object's face (its centroid between τ and
+//!    `plane.stand_height_mm` above a larger horizontal candidate: a box top with something
 //!    stacked on it);
 //! 3. without such a candidate, the horizontal one of largest support; without a horizontal
 //!    candidate, the first plane (the paper's π*).
@@ -222,14 +222,15 @@ impl SupportSearch {
                     self.candidates[k].standing = s;
                 }
             }
-            // A horizontal plane just above another, parallel one is an object's top (a box
-            // with something stacked on it), not the support.
+            // A plane whose centroid stands on a larger horizontal one (between τ and
+            // `stand_height_mm` above it) is an object's face (a box top with something stacked
+            // on it, a tilted lid), not the support.
             let c = &self.candidates;
             let object_top = |k: usize| {
                 horizontal.iter().any(|&j| {
                     let h = c[j].fit.plane.signed_distance_mm(c[k].centroid_mm);
                     j != k
-                        && c[j].fit.plane.angle_deg(&c[k].fit.plane) < 15.0
+                        && c[j].fit.inliers > c[k].fit.inliers
                         && h > cfg.prosac.tau_mm
                         && h <= pc.stand_height_mm
                 })

@@ -362,8 +362,13 @@ fn closed_loop_grasp_through_the_emulated_uno() {
     assert!(p.max_closure > 0.3, "{p:?}");
     // The run ends released: the glove is open again.
     assert!(p.closure < 0.05 && p.command <= SERVO_STOP, "{p:?}");
+    let stack = uno.stop();
+    assert!(
+        stack > 0 && stack < 2048 - 400,
+        "stack high-water {stack} bytes"
+    );
     eprintln!(
-        "closed loop on the emulated Uno: phases {phases:?}, peak force {:.1} N",
+        "closed loop on the emulated Uno: phases {phases:?}, peak force {:.1} N, stack high-water mark {stack} bytes",
         p.max_force_n
     );
 }

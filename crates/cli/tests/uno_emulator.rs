@@ -9,8 +9,9 @@
 //! wall clock on a loaded machine, and the firmware's watchdog runs on its clock).
 //!
 //! Needs the firmware ELF and `uno_sim` (`scripts/ci/firmware.sh` builds both; or set
-//! `EXOGRASP_UNO_ELF` / `EXOGRASP_UNO_SIM`). Without them each test says so and passes without
-//! running; with `EXOGRASP_REQUIRE_EMULATOR=1` (set by the CI script) their absence fails.
+//! `EXOGRASP_UNO_ELF` / `EXOGRASP_UNO_SIM`). Without them each test says so on stderr (also in a
+//! plain `cargo test`) and passes without running; with `EXOGRASP_REQUIRE_EMULATOR=1` (set by
+//! the CI script) their absence fails.
 
 mod common;
 
@@ -64,7 +65,8 @@ fn artefacts(test: &str) -> Option<(PathBuf, PathBuf)> {
     if std::env::var("EXOGRASP_REQUIRE_EMULATOR").is_ok_and(|v| v == "1") {
         panic!("{msg} (EXOGRASP_REQUIRE_EMULATOR=1)");
     }
-    eprintln!("{msg}");
+    // Straight to stderr, past the test harness's capture: a skip must show in a plain run.
+    let _ = writeln!(std::io::stderr(), "{msg}");
     None
 }
 

@@ -9,8 +9,9 @@
 //! wall clock on a loaded machine, and the firmware's watchdog runs on its clock).
 //!
 //! Needs the firmware ELF and `uno_sim` (`scripts/ci/firmware.sh` builds both; or set
-//! `EXOGRASP_UNO_ELF` / `EXOGRASP_UNO_SIM`). Without them each test says so and passes without
-//! running; with `EXOGRASP_REQUIRE_EMULATOR=1` (set by the CI script) their absence fails.
+//! `EXOGRASP_UNO_ELF` / `EXOGRASP_UNO_SIM`). Without them each test says so on stderr (also in a
+//! plain `cargo test`) and passes without running; with `EXOGRASP_REQUIRE_EMULATOR=1` (set by
+//! the CI script) their absence fails.
 
 mod common;
 
@@ -64,7 +65,8 @@ fn artefacts(test: &str) -> Option<(PathBuf, PathBuf)> {
     if std::env::var("EXOGRASP_REQUIRE_EMULATOR").is_ok_and(|v| v == "1") {
         panic!("{msg} (EXOGRASP_REQUIRE_EMULATOR=1)");
     }
-    eprintln!("{msg}");
+    // Straight to stderr, past the test harness's capture: a skip must show in a plain run.
+    let _ = writeln!(std::io::stderr(), "{msg}");
     None
 }
 
@@ -362,8 +364,13 @@ fn closed_loop_grasp_through_the_emulated_uno() {
     assert!(p.max_closure > 0.3, "{p:?}");
     // The run ends released: the glove is open again.
     assert!(p.closure < 0.05 && p.command <= SERVO_STOP, "{p:?}");
+    let stack = uno.stop();
+    assert!(
+        stack > 0 && stack < 2048 - 400,
+        "stack high-water {stack} bytes"
+    );
     eprintln!(
-        "closed loop on the emulated Uno: phases {phases:?}, peak force {:.1} N",
+        "closed loop on the emulated Uno: phases {phases:?}, peak force {:.1} N, stack high-water mark {stack} bytes",
         p.max_force_n
     );
 }

@@ -3,6 +3,8 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+// The error and its causes on one line (the runtime library's, shared with the Python bindings).
+use exograsp_runtime::detect::render_error;
 
 mod cmd;
 mod viz;
@@ -71,49 +73,5 @@ fn main() -> ExitCode {
             eprintln!("exograsp: error: {}", render_error(&e));
             ExitCode::from(2)
         }
-    }
-}
-
-/// The error and its causes joined by ": ", leaving out a cause whose text ends the one before
-/// it (errors that print their source, such as "FILE: cannot read: OS ERROR", would otherwise say
-/// the OS error twice).
-fn render_error(e: &anyhow::Error) -> String {
-    let mut out = String::new();
-    let mut prev = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if prev.ends_with(&text) {
-            continue;
-        }
-        if !out.is_empty() {
-            out.push_str(": ");
-        }
-        out.push_str(&text);
-        prev = text;
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::render_error;
-
-    #[test]
-    fn causes_already_in_the_message_are_not_repeated() {
-        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "No such file");
-        let e = anyhow::Error::new(exograsp_io::IoError::Read {
-            path: "x.png".into(),
-            source: io,
-        });
-        assert_eq!(render_error(&e), "x.png: cannot read: No such file");
-        // A context and a cause the message does not hold are kept.
-        let e = anyhow::anyhow!("inner").context("reading --control c.toml");
-        assert_eq!(render_error(&e), "reading --control c.toml: inner");
-        // A cause that only appears somewhere inside the message is still said.
-        let e = anyhow::anyhow!("timed out").context("no reply (timed out) from the board");
-        assert_eq!(
-            render_error(&e),
-            "no reply (timed out) from the board: timed out"
-        );
     }
 }

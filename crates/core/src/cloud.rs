@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 
 use crate::config::CloudConfig;
-use crate::frame::{DepthImage, Intrinsics};
+use crate::frame::{DepthView, Intrinsics};
 use crate::grid::NONE;
 
 /// The point cloud P = {p_i} in camera coordinates, millimetres (x right, y down, z forward),
@@ -73,13 +73,14 @@ impl PointCloud {
     /// is resized to width × height of `depth`. Returns false, leaving every pixel `empty`, when
     /// `depth` is not the frame the cloud was built from or `point_values` has not one value per
     /// point. (The label image of `exograsp detect --labels-out` is this with the point labels.)
-    pub fn pixel_image(
+    pub fn pixel_image<'a>(
         &self,
-        depth: &DepthImage,
+        depth: impl Into<DepthView<'a>>,
         point_values: &[u16],
         empty: u16,
         out: &mut Vec<u16>,
     ) -> bool {
+        let depth = depth.into();
         let (w, h) = (depth.width, depth.height);
         out.clear();
         out.resize(w as usize * h as usize, empty);
@@ -99,7 +100,13 @@ impl PointCloud {
     /// The point that stands for pixel (u, v), if the pixel has a valid depth that became (part
     /// of) a point: with decimation, every valid pixel of a block maps to the block's point; with
     /// voxels, to its voxel's point.
-    pub fn point_of_pixel(&self, depth: &DepthImage, u: u32, v: u32) -> Option<usize> {
+    pub fn point_of_pixel<'a>(
+        &self,
+        depth: impl Into<DepthView<'a>>,
+        u: u32,
+        v: u32,
+    ) -> Option<usize> {
+        let depth = depth.into();
         if u < self.crop
             || v < self.crop
             || u + self.crop >= self.width
@@ -130,7 +137,13 @@ impl PointCloud {
     /// decimation block, then optionally merged per voxel.
     ///
     /// The caller checks that `intrinsics` match the image size.
-    pub fn build(&mut self, depth: &DepthImage, intrinsics: &Intrinsics, cfg: &CloudConfig) {
+    pub fn build<'a>(
+        &mut self,
+        depth: impl Into<DepthView<'a>>,
+        intrinsics: &Intrinsics,
+        cfg: &CloudConfig,
+    ) {
+        let depth = depth.into();
         let (w, h) = (depth.width, depth.height);
         let d = cfg.decimation.max(1);
         self.width = w;
@@ -165,7 +178,7 @@ impl PointCloud {
         }
         let (u0, u1, v0, v1) = (crop, w - crop, crop, h - crop);
         let scale = mm_per_unit as f32;
-        let data = &depth.data;
+        let data = depth.data;
         for by in 0..bh {
             let vs = (by * d).max(v0);
             let ve = ((by + 1) * d).min(v1);
@@ -250,6 +263,7 @@ impl PointCloud {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame::DepthImage;
 
     fn intr(w: u32, h: u32) -> Intrinsics {
         Intrinsics {

@@ -109,21 +109,74 @@ impl DepthImage {
         depth_unit_m: f64,
         data: Vec<u16>,
     ) -> Result<Self, CoreError> {
-        let expected = width as usize * height as usize;
-        if data.len() != expected {
-            return Err(CoreError::DepthSize {
-                width,
-                height,
-                len: data.len(),
-            });
+        check_size_and_unit(width, height, depth_unit_m, data.len())?;
+        Ok(Self {
+            width,
+            height,
+            depth_unit_m,
+            data,
+        })
+    }
+
+    /// Depth at pixel (u, v) in raw units.
+    #[inline]
+    pub fn at(&self, u: u32, v: u32) -> u16 {
+        self.view().at(u, v)
+    }
+
+    /// Number of pixels with a depth value (non-zero).
+    pub fn valid_pixels(&self) -> usize {
+        self.data.iter().filter(|&&d| d != 0).count()
+    }
+
+    /// Checks that `intrinsics` describe an image of this size.
+    pub fn check_intrinsics(&self, intrinsics: &Intrinsics) -> Result<(), CoreError> {
+        self.view().check_intrinsics(intrinsics)
+    }
+
+    /// The image as a borrowed [`DepthView`].
+    pub fn view(&self) -> DepthView<'_> {
+        DepthView {
+            width: self.width,
+            height: self.height,
+            depth_unit_m: self.depth_unit_m,
+            data: &self.data,
         }
-        if !(depth_unit_m.is_finite() && depth_unit_m > 0.0) {
-            return Err(CoreError::InvalidConfig {
-                field: "depth_unit_m",
-                expected: "a finite value > 0 (metres per depth unit)",
-                value: depth_unit_m.to_string(),
-            });
-        }
+    }
+}
+
+/// A depth image M_t(u, v) borrowed from memory the caller owns (e.g. a NumPy array or a camera
+/// buffer): the same as [`DepthImage`] without owning its row-major `u16` values, so a frame is
+/// read where it lies. Every function of the core that reads a frame takes one; a `&DepthImage`
+/// converts to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthView<'a> {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Metres per depth unit.
+    pub depth_unit_m: f64,
+    /// Row-major depth values, `width * height` long; 0 = invalid / unknown.
+    pub data: &'a [u16],
+}
+
+impl<'a> From<&'a DepthImage> for DepthView<'a> {
+    fn from(image: &'a DepthImage) -> Self {
+        image.view()
+    }
+}
+
+impl<'a> DepthView<'a> {
+    /// Borrows row-major depth data, checking its length and the depth unit as
+    /// [`DepthImage::new`] does.
+    pub fn new(
+        width: u32,
+        height: u32,
+        depth_unit_m: f64,
+        data: &'a [u16],
+    ) -> Result<Self, CoreError> {
+        check_size_and_unit(width, height, depth_unit_m, data.len())?;
         Ok(Self {
             width,
             height,
@@ -138,11 +191,6 @@ impl DepthImage {
         self.data[v as usize * self.width as usize + u as usize]
     }
 
-    /// Number of pixels with a depth value (non-zero).
-    pub fn valid_pixels(&self) -> usize {
-        self.data.iter().filter(|&&d| d != 0).count()
-    }
-
     /// Checks that `intrinsics` describe an image of this size.
     pub fn check_intrinsics(&self, intrinsics: &Intrinsics) -> Result<(), CoreError> {
         intrinsics.validate()?;
@@ -153,5 +201,60 @@ impl DepthImage {
             });
         }
         Ok(())
+    }
+}
+
+/// The checks of [`DepthImage::new`] and [`DepthView::new`]: `len` = width × height values and a
+/// finite, positive depth unit.
+fn check_size_and_unit(
+    width: u32,
+    height: u32,
+    depth_unit_m: f64,
+    len: usize,
+) -> Result<(), CoreError> {
+    if len != width as usize * height as usize {
+        return Err(CoreError::DepthSize { width, height, len });
+    }
+    if !(depth_unit_m.is_finite() && depth_unit_m > 0.0) {
+        return Err(CoreError::InvalidConfig {
+            field: "depth_unit_m",
+            expected: "a finite value > 0 (metres per depth unit)",
+            value: depth_unit_m.to_string(),
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_view_checks_what_an_image_checks() {
+        let data = vec![0u16; 6];
+        assert_eq!(
+            DepthView::new(3, 2, 0.001, &data).unwrap(),
+            DepthImage::new(3, 2, 0.001, data.clone()).unwrap().view()
+        );
+        assert!(matches!(
+            DepthView::new(4, 2, 0.001, &data),
+            Err(CoreError::DepthSize { len: 6, .. })
+        ));
+        assert!(matches!(
+            DepthView::new(3, 2, f64::NAN, &data),
+            Err(CoreError::InvalidConfig {
+                field: "depth_unit_m",
+                ..
+            })
+        ));
+        let view = DepthView::new(3, 2, 0.001, &data).unwrap();
+        let bad = Intrinsics {
+            width: 4,
+            ..Intrinsics::d415_640x480().scaled_to(3, 2)
+        };
+        assert!(matches!(
+            view.check_intrinsics(&bad),
+            Err(CoreError::IntrinsicsSize { .. })
+        ));
     }
 }

@@ -5,7 +5,7 @@ use crate::config::DetectConfig;
 use crate::dbscan::{Dbscan, NOISE};
 use crate::density::Density;
 use crate::error::CoreError;
-use crate::frame::{DepthImage, Intrinsics};
+use crate::frame::{DepthView, Intrinsics};
 use crate::grid::Grid;
 use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
@@ -101,12 +101,15 @@ impl Detector {
     /// Runs Algorithm 1 on one frame: eq. 3 → eq. 4–5 → eq. 6–9 → H_t → DBSCAN → PCA / G_t →
     /// eq. 14 → eq. 15 (with motor_state on). Errors only for a frame that does not match its
     /// intrinsics; frames the algorithm cannot work with get a non-`ok` [`Status`].
-    pub fn detect(
+    ///
+    /// `depth` is a `&DepthImage` or a [`DepthView`] of memory the caller owns (read in place).
+    pub fn detect<'a>(
         &mut self,
-        depth: &DepthImage,
+        depth: impl Into<DepthView<'a>>,
         intrinsics: &Intrinsics,
         clock: &mut dyn Clock,
     ) -> Result<Detection, CoreError> {
+        let depth = depth.into();
         depth.check_intrinsics(intrinsics)?;
         if depth.data.len() != depth.width as usize * depth.height as usize {
             return Err(CoreError::DepthSize {
@@ -324,7 +327,7 @@ impl Detector {
     /// Per-pixel labels of the last frame, `depth` being that frame: 0 no point / filtered,
     /// 1 plane, 2 DBSCAN noise, 3 + k cluster k. With decimation or voxels every valid pixel a
     /// point stands for carries its label. `out` is resized to width × height.
-    pub fn label_image(&self, depth: &DepthImage, out: &mut Vec<u16>) {
+    pub fn label_image<'a>(&self, depth: impl Into<DepthView<'a>>, out: &mut Vec<u16>) {
         self.cloud
             .pixel_image(depth, &self.point_labels, LABEL_NONE, out);
     }

@@ -302,3 +302,34 @@ pub fn rsr_table(r: &RsrReport, max_failures: usize) -> String {
     }
     out
 }
+
+/// One configuration's accuracy over several sets, for [`accuracy_json`].
+pub struct AccuracyRun<'a> {
+    /// The setting's label (`defaults`, or its overrides).
+    pub settings: &'a str,
+    /// Its `--set` / `--sweep` overrides, in order.
+    pub overrides: &'a [String],
+    /// The detector configuration they gave.
+    pub config: &'a exograsp_core::DetectConfig,
+    /// Per set: its directory, label convention and report.
+    pub sets: Vec<(String, &'a str, &'a AccuracyReport)>,
+}
+
+/// The JSON report of `exograsp eval accuracy` (`--json` / `--format json`): the scorer's
+/// thresholds and, per configuration run, every set's report.
+pub fn accuracy_json(score: &crate::ScoreConfig, runs: &[AccuracyRun<'_>]) -> serde_json::Value {
+    serde_json::json!({
+        "command": "accuracy",
+        "score": score,
+        "runs": runs.iter().map(|r| serde_json::json!({
+            "settings": r.settings,
+            "overrides": r.overrides,
+            "config": r.config,
+            "sets": r.sets.iter().map(|(dir, conv, report)| serde_json::json!({
+                "dir": dir,
+                "labels": conv,
+                "report": report,
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+    })
+}

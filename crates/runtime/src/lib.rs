@@ -36,6 +36,7 @@
 #![deny(missing_docs)]
 
 pub mod actuator;
+pub mod detect;
 pub mod inbox;
 pub mod inject;
 pub mod log;

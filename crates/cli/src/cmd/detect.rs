@@ -10,11 +10,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
-use exograsp_core::{Clock, DepthImage, DetectConfig, Detection, Detector, Intrinsics};
-use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, IntrinsicsFile};
+use exograsp_core::{Clock, DepthImage, DetectConfig, Detector, Intrinsics};
+use exograsp_io::intrinsics::IntrinsicsFile;
 use exograsp_io::source::Frame;
-use exograsp_io::{read_depth_with_info, read_intrinsics, Overwrite};
-use serde_json::{json, Value};
+use exograsp_io::{read_intrinsics, Overwrite};
+// The configuration, frame loading and JSON line live in the runtime library (shared with the
+// Python bindings).
+pub use exograsp_runtime::detect::{
+    detection_json, error_json, load_config, load_config_named, load_frame,
+};
+use serde_json::Value;
 
 use crate::viz::{open_detect, DetectViz, RerunArgs};
 
@@ -92,114 +97,6 @@ impl Clock for Wall {
     fn now_ns(&mut self) -> u64 {
         self.0.elapsed().as_nanos() as u64
     }
-}
-
-/// Reads the detector configuration: the `--config` file (if any), then the `--set` overrides.
-pub fn load_config(config: Option<&Path>, set: &[String]) -> anyhow::Result<DetectConfig> {
-    load_config_named(config, set, &|_| "--set")
-}
-
-/// [`load_config`] with overrides from several flags: `flag_of(i)` names the flag override `i`
-/// came from (`--set`, `--sweep`), for the error message.
-pub fn load_config_named(
-    config: Option<&Path>,
-    overrides: &[String],
-    flag_of: &dyn Fn(usize) -> &'static str,
-) -> anyhow::Result<DetectConfig> {
-    let text = match config {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
-        }
-        None => String::new(),
-    };
-    DetectConfig::from_toml_with_overrides_at(&text, overrides).map_err(|e| {
-        match (e.index, config) {
-            // An override's error is about that flag, not the file.
-            (Some(i), _) => anyhow::anyhow!("{} {}: {}", flag_of(i), overrides[i], e.message),
-            (None, Some(p)) => anyhow::anyhow!("{}: {}", p.display(), e.message),
-            (None, None) => anyhow::anyhow!("{}", e.message),
-        }
-    })
-}
-
-/// The detection of one frame as the documented JSON object.
-pub fn detection_json(frame: &str, d: &Detection) -> Value {
-    let plane = d.plane.map(|p| {
-        json!({
-            "normal": p.plane.normal,
-            "d_mm": p.plane.d_mm,
-            "inliers": p.inliers,
-            "iterations": p.iterations,
-        })
-    });
-    let clusters: Vec<Value> = d
-        .clusters
-        .iter()
-        .map(|c| {
-            json!({
-                "id": c.id,
-                "points": c.points,
-                "centroid_mm": c.centroid_mm,
-                "axes": c.axes,
-                "eigenvalues_mm2": c.eigenvalues_mm2,
-                "extent_mm": c.extent_mm,
-                "bbox_px": c.bbox_px,
-            })
-        })
-        .collect();
-    let edges: Vec<Value> = d
-        .edges
-        .iter()
-        .map(|e| json!({"a": e.a, "b": e.b, "distance_mm": e.distance_mm}))
-        .collect();
-    json!({
-        "frame": frame,
-        "status": d.status,
-        "reason": d.reason,
-        "points": d.points,
-        "plane": plane,
-        "clusters": clusters,
-        "edges": edges,
-        "target": d.target.map(|t| json!({
-            "id": t.id,
-            "centroid_mm": t.centroid_mm,
-            "distance_mm": t.distance_mm,
-            "z_mm": t.z_mm,
-            "axis_distance_mm": t.axis_distance_mm,
-        })),
-        "control_state": d.control_state,
-        "timing_ms": d.timing_ms,
-    })
-}
-
-fn error_json(frame: &str, message: &str) -> Value {
-    json!({"frame": frame, "status": "error", "reason": message})
-}
-
-/// Intrinsics and depth unit for one frame file, from `--intrinsics` or beside the frame.
-fn frame_intrinsics(
-    given: Option<&IntrinsicsFile>,
-    frame: &Path,
-) -> Result<IntrinsicsEntry, String> {
-    match given {
-        Some(f) => f.entry_for(frame).cloned().map_err(|e| e.to_string()),
-        None => find_intrinsics_entry_for(frame)
-            .map(|(e, _)| e)
-            .map_err(|e| format!("{e} (pass --intrinsics FILE)")),
-    }
-}
-
-/// Loads one frame file: depth (with the unit chosen as documented) and its intrinsics.
-pub fn load_frame(
-    given: Option<&IntrinsicsFile>,
-    path: &Path,
-    depth_unit: Option<f64>,
-) -> Result<(DepthImage, Intrinsics), String> {
-    let entry = frame_intrinsics(given, path)?;
-    let unit = depth_unit.or(entry.depth_unit_m);
-    let (mut depth, _info) = read_depth_with_info(path, unit).map_err(|e| e.to_string())?;
-    entry.mask_invalid(&mut depth);
-    Ok((depth, entry.intrinsics))
 }
 
 /// Where the results of each frame go besides stdout.

@@ -414,20 +414,21 @@ fn accuracy(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
             table.push('\n');
         }
     }
-    let report = json!({
-        "command": "accuracy",
-        "score": score,
-        "runs": runs.iter().map(|(s, cfg, per_set)| json!({
-            "settings": s.label,
-            "overrides": s.overrides,
-            "config": cfg,
-            "sets": per_set.iter().map(|(dir, conv, r)| json!({
-                "dir": dir.display().to_string(),
-                "labels": conv,
-                "report": r,
-            })).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-    });
+    let report = exograsp_eval::report::accuracy_json(
+        &score,
+        &runs
+            .iter()
+            .map(|(s, cfg, per_set)| exograsp_eval::report::AccuracyRun {
+                settings: &s.label,
+                overrides: &s.overrides,
+                config: cfg,
+                sets: per_set
+                    .iter()
+                    .map(|(dir, conv, r)| (dir.display().to_string(), *conv, r))
+                    .collect(),
+            })
+            .collect::<Vec<_>>(),
+    );
     emit(c, &report, &table)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -102,6 +102,47 @@ fn dict_overrides(
     Ok(())
 }
 
+/// The TOML file and the `--set` overrides that `config`, `preset` and keyword `overrides`
+/// stand for (see [`PyDetector`]): the preset's keys, then the dict's, then the keywords.
+pub fn config_overrides(
+    config: Option<&Bound<'_, PyAny>>,
+    preset: Option<&str>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Option<PathBuf>, Vec<String>)> {
+    let sections = sections();
+    let mut set: Vec<String> = Vec::new();
+    if let Some(name) = preset {
+        let (_, keys) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            invalid(format!(
+                "preset: unknown preset `{name}`; expected one of {}",
+                PRESETS
+                    .iter()
+                    .map(|(n, _)| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        set.extend(keys.iter().map(|k| k.to_string()));
+    }
+    let mut file: Option<PathBuf> = None;
+    if let Some(c) = config {
+        if let Ok(d) = c.cast::<PyDict>() {
+            dict_overrides("", d, &sections, &mut set)?;
+        } else if let Ok(p) = c.extract::<PathBuf>() {
+            file = Some(p);
+        } else {
+            return Err(invalid(format!(
+                "config: expected a TOML file path or a dict, got {}",
+                type_name(c)
+            )));
+        }
+    }
+    if let Some(kw) = overrides {
+        dict_overrides("", kw, &sections, &mut set)?;
+    }
+    Ok((file, set))
+}
+
 /// The detector and the buffers of its last frame, behind one lock: calls on one `Detector`
 /// from several threads take turns, detectors of their own run in parallel.
 struct State {
@@ -320,37 +361,7 @@ impl PyDetector {
         preset: Option<&str>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let sections = sections();
-        let mut set: Vec<String> = Vec::new();
-        if let Some(name) = preset {
-            let (_, keys) = PRESETS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-                invalid(format!(
-                    "preset: unknown preset `{name}`; expected one of {}",
-                    PRESETS
-                        .iter()
-                        .map(|(n, _)| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            })?;
-            set.extend(keys.iter().map(|k| k.to_string()));
-        }
-        let mut file: Option<PathBuf> = None;
-        if let Some(c) = config {
-            if let Ok(d) = c.cast::<PyDict>() {
-                dict_overrides("", d, &sections, &mut set)?;
-            } else if let Ok(p) = c.extract::<PathBuf>() {
-                file = Some(p);
-            } else {
-                return Err(invalid(format!(
-                    "config: expected a TOML file path or a dict, got {}",
-                    type_name(c)
-                )));
-            }
-        }
-        if let Some(kw) = overrides {
-            dict_overrides("", kw, &sections, &mut set)?;
-        }
+        let (file, set) = config_overrides(config, preset, overrides)?;
         let cfg =
             exograsp_runtime::detect::load_config_named(file.as_deref(), &set, &|_| "override")
                 .map_err(|e| from_anyhow(&e))?;

@@ -14,6 +14,7 @@
 mod convert;
 mod detector;
 mod errors;
+mod eval;
 mod intrinsics;
 mod sim;
 mod source;
@@ -36,5 +37,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(source::load_frame, m)?)?;
     m.add_function(wrap_pyfunction!(detector::presets, m)?)?;
     sim::register(m)?;
+    eval::register(m)?;
     Ok(())
 }

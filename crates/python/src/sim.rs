@@ -206,7 +206,9 @@ fn approach(
         distractors,
         ..ApproachConfig::default()
     };
-    approach.validate().map_err(|e| named("approach options", e))?;
+    approach
+        .validate()
+        .map_err(|e| named("approach options", e))?;
     let intrinsics = c.intrinsics()?;
     let spec = ApproachSpec {
         scene: SceneConfig {

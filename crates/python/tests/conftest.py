@@ -33,12 +33,14 @@ def cli():
             "or set EXOGRASP_BIN"
         )
 
-    def run(*args, check=True):
+    def run(*args, check=True, raw=False):
         out = subprocess.run(
             [str(exe), *map(str, args)], capture_output=True, text=True, check=False
         )
         if check and out.returncode != 0:
             raise AssertionError(f"exograsp {' '.join(map(str, args))}: {out.stderr}")
+        if raw:
+            return out.stdout
         return [json.loads(line) for line in out.stdout.splitlines() if line.strip()]
 
     return run

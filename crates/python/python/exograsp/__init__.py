@@ -13,7 +13,7 @@ simulator's frames with ground truth; the accuracy evaluation.
 'invalid_frame'
 """
 
-from . import sim
+from . import eval, sim
 from ._errors import Error, InvalidInputError, NotFoundError
 from ._native import (
     Cluster,
@@ -36,6 +36,7 @@ __all__ = [
     "Detector",
     "Edge",
     "Error",
+    "eval",
     "Frame",
     "Intrinsics",
     "InvalidInputError",

@@ -2,11 +2,9 @@
 
 use std::path::PathBuf;
 use std::sync::Mutex;
-use std::time::Instant;
 
 use exograsp_core::{
-    Clock, Cluster, DepthImage, DepthView, DetectConfig, Detection, Detector, Edge, PlaneFit,
-    Target,
+    Cluster, DepthImage, DepthView, DetectConfig, Detection, Detector, Edge, PlaneFit, Target,
 };
 use exograsp_io::depth::DEFAULT_DEPTH_UNIT_M;
 use numpy::ndarray::Array2;
@@ -16,6 +14,8 @@ use numpy::{
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+use exograsp_runtime::detect::WallClock;
 
 use crate::convert::{json_to_py, py_to_toml};
 use crate::errors::{err, from_anyhow, from_error, invalid, Kind};
@@ -33,15 +33,6 @@ pub fn presets() -> Vec<(String, Vec<String>)> {
         .iter()
         .map(|(n, o)| (n.to_string(), o.iter().map(|s| s.to_string()).collect()))
         .collect()
-}
-
-/// The monotonic clock that times the stages (`timing_ms`), as the CLI's.
-struct Wall(Instant);
-
-impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
 }
 
 /// The top-level keys of [`DetectConfig`] that are sections (`prosac`, `cloud`, …): a keyword
@@ -320,7 +311,7 @@ impl State {
         };
         let result = (|| {
             let view = DepthView::new(width, height, view_unit, data)?;
-            let mut clock = Wall(Instant::now());
+            let mut clock = WallClock::start();
             let d = self
                 .detector
                 .detect(view, &intrinsics.entry.intrinsics, &mut clock)?;

@@ -2,26 +2,18 @@
 //! the report the CLI writes with `--json`.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
-use exograsp_core::{Clock, Detector};
+use exograsp_core::Detector;
 use exograsp_eval::loader::load_set;
 use exograsp_eval::report::{accuracy_json, AccuracyRun};
 use exograsp_eval::{evaluate_accuracy, LabelsOption, LoadOptions, ScoreConfig};
+use exograsp_runtime::detect::WallClock;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::json_to_py;
 use crate::detector::config_overrides;
 use crate::errors::{from_anyhow, from_error, invalid};
-
-struct Wall(Instant);
-
-impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
-}
 
 /// Target accuracy (eq. 14 target IoU ≥ ``iou``), plane IoU, instance recall, over-/under-
 /// segmentation and timing over labelled sets (folders of ``NAME_depth.png`` +
@@ -98,7 +90,7 @@ fn accuracy(
     }
     let result = py.detach(|| -> anyhow::Result<serde_json::Value> {
         let mut det = Detector::new(cfg.clone())?;
-        let mut clock = Wall(Instant::now());
+        let mut clock = WallClock::start();
         let mut reports = Vec::new();
         for d in &dirs {
             let (conv, frames) = load_set(d, &opts)?;

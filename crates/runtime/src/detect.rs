@@ -4,12 +4,30 @@
 //! frame gives the same JSON line whichever of them ran it.
 
 use std::path::Path;
+use std::time::Instant;
 
 use anyhow::Context;
-use exograsp_core::{DepthImage, DetectConfig, Detection, Intrinsics};
+use exograsp_core::{Clock, DepthImage, DetectConfig, Detection, Intrinsics};
 use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, IntrinsicsFile};
 use exograsp_io::read_depth_with_info;
 use serde_json::{json, Value};
+
+/// The monotonic wall clock that times the detector's stages (`timing_ms`), from its creation.
+#[derive(Debug, Clone, Copy)]
+pub struct WallClock(Instant);
+
+impl WallClock {
+    /// A clock reading 0 now.
+    pub fn start() -> Self {
+        Self(Instant::now())
+    }
+}
+
+impl Clock for WallClock {
+    fn now_ns(&mut self) -> u64 {
+        self.0.elapsed().as_nanos() as u64
+    }
+}
 
 /// Reads the detector configuration: the `--config` file (if any), then the `--set` overrides.
 pub fn load_config(config: Option<&Path>, set: &[String]) -> anyhow::Result<DetectConfig> {

@@ -7,17 +7,16 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
 use anyhow::Context;
-use exograsp_core::{Clock, DepthImage, DetectConfig, Detector, Intrinsics};
+use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics};
 use exograsp_io::intrinsics::IntrinsicsFile;
 use exograsp_io::source::Frame;
 use exograsp_io::{read_intrinsics, Overwrite};
 // The configuration, frame loading and JSON line live in the runtime library (shared with the
 // Python bindings).
 pub use exograsp_runtime::detect::{
-    detection_json, error_json, load_config, load_config_named, load_frame,
+    detection_json, error_json, load_config, load_config_named, load_frame, WallClock,
 };
 use serde_json::Value;
 
@@ -91,14 +90,6 @@ pub struct Args {
     pub frames: Vec<PathBuf>,
 }
 
-struct Wall(Instant);
-
-impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
-}
-
 /// Where the results of each frame go besides stdout.
 struct Outputs<'a> {
     labels: Option<(&'a Path, Overwrite)>,
@@ -111,7 +102,7 @@ struct Outputs<'a> {
 /// Runs the detector on frame `index` and writes its label image and Rerun log if asked.
 fn run_one(
     det: &mut Detector,
-    clock: &mut Wall,
+    clock: &mut WallClock,
     index: u64,
     name: &str,
     depth: &DepthImage,
@@ -259,7 +250,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         stream_index: matches!(input, Input::Source(_)),
     };
     let mut index: u64 = 0;
-    let mut clock = Wall(Instant::now());
+    let mut clock = WallClock::start();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     let mut failed = 0usize;

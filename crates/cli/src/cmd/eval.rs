@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
-use exograsp_core::{Clock, DetectConfig, Detector};
+use exograsp_core::{DetectConfig, Detector};
 use exograsp_eval::loader::{list_sequences, load_sequence, load_set};
 use exograsp_eval::report::{accuracy_table, rsr_table, sweep_table};
 use exograsp_eval::{
@@ -16,6 +16,7 @@ use exograsp_eval::{
     ScoreConfig, SequenceFrames, KEYFRAME_SPAN, KEYFRAME_STEP,
 };
 use exograsp_io::{read_intrinsics, write_atomic, Overwrite};
+use exograsp_runtime::detect::WallClock;
 use serde_json::{json, Value};
 
 /// Subcommands.
@@ -153,14 +154,6 @@ pub struct RsrArgs {
     /// one sequence directory.
     #[arg(value_name = "DIR")]
     pub dir: PathBuf,
-}
-
-struct Wall(Instant);
-
-impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
 }
 
 /// Runs the subcommand.
@@ -380,7 +373,7 @@ fn accuracy(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
     let mut table = String::new();
     for s in &settings {
         let (cfg, mut det) = detector(c, &s.overrides)?;
-        let mut clock = Wall(Instant::now());
+        let mut clock = WallClock::start();
         let mut per_set = Vec::new();
         for (dir, conv, frames) in &sets {
             let r = evaluate_accuracy(frames, &mut det, &mut clock, &score)?;
@@ -470,7 +463,7 @@ fn rsr(a: RsrArgs) -> anyhow::Result<ExitCode> {
     let mut runs = Vec::new();
     for s in &settings {
         let (cfg, mut det) = detector(c, &s.overrides)?;
-        let mut clock = Wall(Instant::now());
+        let mut clock = WallClock::start();
         let r = evaluate_rsr(&sequences, &indices, &mut det, &mut clock, &score)?;
         table.push_str(&format!(
             "== {} ({} sequence{}, {})\n",

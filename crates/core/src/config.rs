@@ -444,7 +444,7 @@ impl DetectConfig {
     }
 
     /// The named presets and what each is, for `--preset` help and errors.
-    pub const PRESETS: [(&'static str, &'static str); 2] = [
+    pub const PRESETS: [(&'static str, &'static str); 3] = [
         (
             "default",
             "the defaults (support plane, range-adaptive sampling, ...)",
@@ -452,6 +452,10 @@ impl DetectConfig {
         (
             "paper",
             "Algorithm 1 as written, without the departures the defaults make",
+        ),
+        (
+            "exact",
+            "the defaults without downsampling: every valid pixel is a point",
         ),
     ];
 
@@ -474,6 +478,7 @@ impl DetectConfig {
                 "target.min_cluster_points=1",
                 "min_valid_points=3",
             ]),
+            "exact" => Ok(&["cloud.decimation=1"]),
             other => Err(format!(
                 "unknown preset `{other}`; expected one of: {}",
                 Self::PRESETS

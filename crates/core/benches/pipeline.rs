@@ -2,7 +2,12 @@
 //! the whole pipeline per frame with the default configuration and the exact no-downsampling
 //! configuration, and each stage on its own.
 //!
+//! Also the 1280×720 ClearGrasp D435 frames with the defaults and with the paper's plane rule.
+//!
 //! `cargo bench -p exograsp-core --bench pipeline`
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use exograsp_core::cloud::PointCloud;
 use exograsp_core::config::DetectConfig;
@@ -39,21 +44,7 @@ fn intrinsics() -> Intrinsics {
 }
 
 fn load(name: &str) -> DepthImage {
-    let path = format!(
-        "{}/../../fixtures/uois_lab_tabletop/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let file = std::fs::File::open(&path).expect("fixture frame");
-    let mut r = png::Decoder::new(std::io::BufReader::new(file))
-        .read_info()
-        .expect("png header");
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).expect("png data");
-    let data = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|c| u16::from_be_bytes([c[0], c[1]]))
-        .collect();
-    DepthImage::new(info.width, info.height, 0.001, data).expect("depth")
+    common::load_fixture(&format!("uois_lab_tabletop/{name}"))
 }
 
 /// Full pipeline, default configuration (decimation 6), one frame per iteration.
@@ -62,6 +53,45 @@ fn detect_default(bencher: divan::Bencher, name: &str) {
     let depth = load(name);
     let intr = intrinsics();
     let mut det = Detector::new(DetectConfig::default()).expect("config");
+    bencher.bench_local(|| det.detect(&depth, &intr, &mut NoClock).expect("detect"));
+}
+
+/// The ClearGrasp RealSense D435 frames (1280×720, `fixtures/cleargrasp_real_d435`).
+const CLEARGRASP: [&str; 8] = [
+    "000000080-opaque",
+    "000000080-transparent",
+    "000000123-opaque",
+    "000000123-transparent",
+    "000000130-opaque",
+    "000000130-transparent",
+    "000000153-opaque",
+    "000000153-transparent",
+];
+
+fn load_cleargrasp(name: &str) -> (DepthImage, Intrinsics) {
+    let depth = common::load_fixture(&format!("cleargrasp_real_d435/{name}-depth-img-mm.png"));
+    let intr = common::cleargrasp_intrinsics();
+    (depth, intr)
+}
+
+/// Full pipeline on the 1280×720 ClearGrasp frames, default configuration (every stage on).
+#[divan::bench(args = CLEARGRASP)]
+fn detect_default_cleargrasp(bencher: divan::Bencher, name: &str) {
+    let (depth, intr) = load_cleargrasp(name);
+    let mut det = Detector::new(DetectConfig::default()).expect("config");
+    bencher.bench_local(|| det.detect(&depth, &intr, &mut NoClock).expect("detect"));
+}
+
+/// The same with the paper's single-plane rule and fixed sampling (`--preset paper`'s plane and
+/// cloud settings), for the cost of the support-plane search.
+#[divan::bench(args = CLEARGRASP)]
+fn detect_paper_plane_cleargrasp(bencher: divan::Bencher, name: &str) {
+    let (depth, intr) = load_cleargrasp(name);
+    let mut cfg = DetectConfig::default();
+    cfg.plane.rule = exograsp_core::config::PlaneRule::Largest;
+    cfg.cloud.range_adaptive = false;
+    cfg.prosac.m0_fraction = 0.0;
+    let mut det = Detector::new(cfg).expect("config");
     bencher.bench_local(|| det.detect(&depth, &intr, &mut NoClock).expect("detect"));
 }
 

@@ -2,25 +2,13 @@
 //! fixed m₀ = 2000 PROSAC samples only object faces and runs into `prosac.max_iterations`; with
 //! m₀ scaled to N (`prosac.m0_fraction`) it stops early on the table the decimated cloud finds.
 
+mod common;
+
 use exograsp_core::config::PlaneRule;
 use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics, NoClock, PlaneFit};
 
 fn load(name: &str) -> DepthImage {
-    let path = format!(
-        "{}/../../fixtures/uois_lab_tabletop/{name}_depth.png",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let file = std::fs::File::open(&path).expect("fixture frame");
-    let mut r = png::Decoder::new(std::io::BufReader::new(file))
-        .read_info()
-        .expect("png header");
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).expect("png data");
-    let data = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|c| u16::from_be_bytes([c[0], c[1]]))
-        .collect();
-    DepthImage::new(info.width, info.height, 0.001, data).expect("depth")
+    common::load_fixture(&format!("uois_lab_tabletop/{name}_depth.png"))
 }
 
 fn plane(name: &str, cfg: DetectConfig) -> PlaneFit {

@@ -1,38 +1,19 @@
 //! The support plane on real frames: the ClearGrasp RealSense D435 fixtures (1280×720, a table
 //! against a wall; `fixtures/cleargrasp_real_d435/MANIFEST.md`).
 
+mod common;
+
 use exograsp_core::config::PlaneRule;
 use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics, NoClock, Status};
 
 const FRAMES: [&str; 4] = ["000000080", "000000123", "000000130", "000000153"];
 
 fn load(name: &str) -> DepthImage {
-    let path = format!(
-        "{}/../../fixtures/cleargrasp_real_d435/{name}-depth-img-mm.png",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let file = std::fs::File::open(&path).expect("fixture frame");
-    let mut r = png::Decoder::new(std::io::BufReader::new(file))
-        .read_info()
-        .expect("png header");
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).expect("png data");
-    let data = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|c| u16::from_be_bytes([c[0], c[1]]))
-        .collect();
-    DepthImage::new(info.width, info.height, 0.001, data).expect("depth")
+    common::load_fixture(&format!("cleargrasp_real_d435/{name}-depth-img-mm.png"))
 }
 
 fn intrinsics() -> Intrinsics {
-    Intrinsics {
-        width: 1280,
-        height: 720,
-        fx: 921.0,
-        fy: 921.0,
-        cx: 642.0,
-        cy: 359.0,
-    }
+    common::cleargrasp_intrinsics()
 }
 
 /// The plane's normal, or a panic naming the frame.

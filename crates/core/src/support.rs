@@ -204,9 +204,16 @@ impl SupportSearch {
         }
 
         // Score: horizontal, something standing on it, nearest.
-        let horizontal: Vec<usize> = (0..self.candidates.len())
-            .filter(|&k| is_horizontal(self.candidates[k].up_cos))
-            .collect();
+        // At most 8 candidates (validated): fixed arrays, no allocation per frame.
+        let mut horizontal_buf = [0usize; 8];
+        let mut nh = 0;
+        for k in 0..self.candidates.len() {
+            if is_horizontal(self.candidates[k].up_cos) {
+                horizontal_buf[nh] = k;
+                nh += 1;
+            }
+        }
+        let horizontal = &horizontal_buf[..nh];
         let chosen = if horizontal.is_empty() {
             0
         } else {
@@ -216,7 +223,7 @@ impl SupportSearch {
                 .max()
                 .unwrap_or(0);
             let floor = (largest as f64 * pc.min_support_ratio).ceil() as usize;
-            for &k in &horizontal {
+            for &k in horizontal {
                 if self.candidates[k].fit.inliers >= floor {
                     let s = self.standing(x, y, z, k, tau, pc.stand_height_mm as f32);
                     self.candidates[k].standing = s;
@@ -238,17 +245,20 @@ impl SupportSearch {
             // Of the planes with objects on them, the highest: start from the largest and move
             // to any that lies above it (its centroid more than 3τ over the current choice).
             let mut stood_on: Option<usize> = None;
-            let mut eligible: Vec<usize> = horizontal
-                .iter()
-                .copied()
-                .filter(|&k| {
-                    c[k].fit.inliers >= floor
-                        && c[k].standing >= pc.min_standing_points
-                        && !object_top(k)
-                })
-                .collect();
-            eligible.sort_by_key(|&k| (usize::MAX - c[k].fit.inliers, k));
-            for k in eligible {
+            let mut eligible_buf = [0usize; 8];
+            let mut ne = 0;
+            for &k in horizontal {
+                if c[k].fit.inliers >= floor
+                    && c[k].standing >= pc.min_standing_points
+                    && !object_top(k)
+                {
+                    eligible_buf[ne] = k;
+                    ne += 1;
+                }
+            }
+            let eligible = &mut eligible_buf[..ne];
+            eligible.sort_unstable_by_key(|&k| (usize::MAX - c[k].fit.inliers, k));
+            for &k in eligible.iter() {
                 match stood_on {
                     None => stood_on = Some(k),
                     Some(b) => {

@@ -41,6 +41,10 @@ enum Command {
     Study(cmd::study::Command),
     /// PNG overlays and PLY point clouds of each pipeline stage.
     Render(cmd::render::Args),
+    /// The distributed system's nodes over Zenoh (feature `zenoh`).
+    #[cfg(feature = "zenoh")]
+    #[command(subcommand)]
+    Node(cmd::node::Command),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +60,8 @@ fn main() -> ExitCode {
         Command::Record(a) => cmd::record::run(a),
         Command::Study(c) => cmd::study::run(c),
         Command::Render(a) => cmd::render::run(a),
+        #[cfg(feature = "zenoh")]
+        Command::Node(c) => cmd::node::run(c),
     };
     match result {
         Ok(code) => code,

@@ -56,6 +56,8 @@ pub struct StreamStats {
     pub delivered: u64,
     /// Frames dropped as duplicates of the previous one.
     pub duplicates: u64,
+    /// Frames missing from the source's frame numbers (gaps between consecutive frames).
+    pub gaps: u64,
     /// Frames dropped to keep to `rate`.
     pub rate_skipped: u64,
     /// Frame waits that timed out.

@@ -1,5 +1,6 @@
-//! Actuators the loop drives: the simulated glove (`sim`) and the serial link to the glove's
-//! microcontroller (`serial:PORT`).
+//! Actuators the loop drives: the simulated glove (`sim`), the serial link to the glove's
+//! microcontroller (`serial:PORT`) and a glove node over Zenoh (`zenoh[:KEYEXPR][?OPTIONS]`,
+//! feature `zenoh`).
 //!
 //! Per loop step: [`Actuator::sense`] (the state at this step's time) → controller →
 //! [`Actuator::actuate`] (the command holds until the next step). [`Actuator::release`] is the
@@ -61,6 +62,9 @@ pub trait Actuator {
     fn set_object(&mut self, extent_mm: Option<[f64; 3]>);
     /// Whether loop time must be real time.
     fn needs_real_time(&self) -> bool;
+    /// The frame this step's command answers (a network actuator passes it on, for the frame →
+    /// command latency); called before [`Actuator::actuate`] in steps with a new frame.
+    fn on_frame(&mut self, _frame_number: u64) {}
     /// Opens the glove and stops the servo (every exit path). `now_s` is the loop time.
     fn release(&mut self, now_s: f64) -> anyhow::Result<Released>;
 }
@@ -72,11 +76,36 @@ pub enum ActuatorSpec {
     Sim(GloveSimConfig),
     /// The glove's microcontroller on this serial port (e.g. the pty of `exograsp virtual-mcu`).
     Serial(String),
+    /// A glove node (`exograsp node glove`) over Zenoh.
+    #[cfg(feature = "zenoh")]
+    Zenoh {
+        /// The glove node's key expression (`KEYEXPR/command`, `KEYEXPR/status`).
+        key: String,
+        /// Endpoints, scouting, timeouts.
+        config: exograsp_net::NetConfig,
+    },
 }
 
+/// Default key expression of `--actuator zenoh`.
+pub const DEFAULT_ZENOH_GLOVE_KEY: &str = "exograsp/glove";
+
 impl ActuatorSpec {
-    /// Parses `sim` or `serial:PORT`.
+    /// Parses `sim`, `serial:PORT` or `zenoh[:KEYEXPR][?OPTIONS]`.
     pub fn parse(spec: &str) -> Result<ActuatorSpec, String> {
+        if spec == "zenoh" || spec.starts_with("zenoh:") || spec.starts_with("zenoh?") {
+            #[cfg(feature = "zenoh")]
+            {
+                let (key, config) =
+                    exograsp_net::session::parse_spec("--actuator", spec, DEFAULT_ZENOH_GLOVE_KEY)
+                        .map_err(|e| e.to_string())?;
+                return Ok(ActuatorSpec::Zenoh { key, config });
+            }
+            #[cfg(not(feature = "zenoh"))]
+            return Err(format!(
+                "--actuator {spec}: a glove node needs the `zenoh` feature (cargo build -p \
+                 exograsp --features zenoh)"
+            ));
+        }
         match spec.strip_prefix("serial:") {
             Some(port) if !port.is_empty() => Ok(ActuatorSpec::Serial(port.to_string())),
             _ if spec == "sim" => Ok(ActuatorSpec::Sim(GloveSimConfig::default())),
@@ -88,7 +117,7 @@ impl ActuatorSpec {
 
     /// Whether the actuator runs in real time only (no simulated time).
     pub fn needs_real_time(&self) -> bool {
-        matches!(self, ActuatorSpec::Serial(_))
+        !matches!(self, ActuatorSpec::Sim(_))
     }
 
     /// As given on the command line.
@@ -96,6 +125,8 @@ impl ActuatorSpec {
         match self {
             ActuatorSpec::Sim(_) => "sim".into(),
             ActuatorSpec::Serial(p) => format!("serial:{p}"),
+            #[cfg(feature = "zenoh")]
+            ActuatorSpec::Zenoh { key, config } => format!("zenoh:{key} ({})", config.describe()),
         }
     }
 
@@ -104,6 +135,8 @@ impl ActuatorSpec {
         Ok(match self {
             ActuatorSpec::Sim(cfg) => Box::new(SimActuator::new(cfg.clone())),
             ActuatorSpec::Serial(port) => Box::new(SerialActuator::open(port)?),
+            #[cfg(feature = "zenoh")]
+            ActuatorSpec::Zenoh { key, config } => Box::new(ZenohActuator::open(key, config)?),
         })
     }
 }
@@ -195,6 +228,38 @@ impl Actuator for SimActuator {
     }
 }
 
+/// What a board's status (`None`: none has arrived yet) tells the controller; `reachable`: the
+/// path to the board is up (always for a direct serial link; a glove node says whether its link
+/// is up and whether it follows the host).
+fn board_reading(status: Option<&exograsp_protocol::Status>, reachable: bool) -> Reading {
+    let Some(s) = status else {
+        return Reading {
+            status: None,
+            fsr_adc: None,
+            contact_force_n: None,
+            board_faults: 0,
+            release_confirmed: None,
+            closure_measured: false,
+        };
+    };
+    Reading {
+        // The board's uptime changes with every status it sends: a live heartbeat.
+        status: Some(ActuatorStatus {
+            heartbeat: s.uptime_ms,
+            closure: Some(f64::from(s.closure_permille) / 1000.0),
+            enabled: s.has_flag(flags::ARMED) && s.has_flag(flags::CONNECTED) && reachable,
+        }),
+        fsr_adc: Some(s.fsr_adc),
+        contact_force_n: None,
+        board_faults: s.faults,
+        release_confirmed: Some(
+            s.has_flag(flags::RELEASING) || s.has_flag(flags::OPEN) || s.servo_command < SERVO_STOP,
+        ),
+        // The board's closure is dead reckoning from its commands.
+        closure_measured: false,
+    }
+}
+
 /// Servo commands are sent when they change, and otherwise at least this often (the board also
 /// needs them as a sign of life; the link's heartbeat covers the rest).
 const SERIAL_RESEND: Duration = Duration::from_millis(50);
@@ -239,34 +304,10 @@ impl Actuator for SerialActuator {
 
     fn sense(&mut self, _now_s: f64) -> anyhow::Result<Reading> {
         let link = self.link()?;
-        Ok(match link.status() {
-            Some((s, _age)) => Reading {
-                // The board's uptime changes with every status it sends: a live heartbeat.
-                status: Some(ActuatorStatus {
-                    heartbeat: s.uptime_ms,
-                    closure: Some(f64::from(s.closure_permille) / 1000.0),
-                    enabled: s.has_flag(flags::ARMED) && s.has_flag(flags::CONNECTED),
-                }),
-                fsr_adc: Some(s.fsr_adc),
-                contact_force_n: None,
-                board_faults: s.faults,
-                release_confirmed: Some(
-                    s.has_flag(flags::RELEASING)
-                        || s.has_flag(flags::OPEN)
-                        || s.servo_command < SERVO_STOP,
-                ),
-                // The board's closure is dead reckoning from its commands.
-                closure_measured: false,
-            },
-            None => Reading {
-                status: None,
-                fsr_adc: None,
-                contact_force_n: None,
-                board_faults: 0,
-                release_confirmed: None,
-                closure_measured: false,
-            },
-        })
+        Ok(board_reading(
+            link.status().map(|(s, _age)| s).as_ref(),
+            true,
+        ))
     }
 
     fn actuate(&mut self, command: u8, _now_s: f64) -> anyhow::Result<()> {
@@ -339,5 +380,88 @@ impl Drop for SerialActuator {
             let _ = link.release();
             link.close();
         }
+    }
+}
+
+/// A glove node over Zenoh ([`exograsp_net::glove_node::RemoteGlove`]): every step sends the servo
+/// command with the arm request (the host's heartbeat too); the board's status comes back from
+/// the node. A node that stops answering leaves the last status in place — its heartbeat stops
+/// changing, which the supervisor's actuator watchdog sees.
+#[cfg(feature = "zenoh")]
+pub struct ZenohActuator {
+    glove: exograsp_net::glove_node::RemoteGlove,
+    /// Publication time of the newest frame this loop answered, ns since the Unix epoch.
+    frame_published_ns: i64,
+}
+
+#[cfg(feature = "zenoh")]
+impl ZenohActuator {
+    /// Opens the session and waits for the glove node's first status.
+    pub fn open(key: &str, config: &exograsp_net::NetConfig) -> anyhow::Result<Self> {
+        Ok(Self {
+            glove: exograsp_net::glove_node::RemoteGlove::open(key, config)?,
+            frame_published_ns: 0,
+        })
+    }
+}
+
+#[cfg(feature = "zenoh")]
+impl Actuator for ZenohActuator {
+    fn describe(&self) -> String {
+        format!("zenoh:{} (glove node)", self.glove.key())
+    }
+
+    fn sense(&mut self, _now_s: f64) -> anyhow::Result<Reading> {
+        // The node's own state counts too: a node that released for a lost host is not enabled.
+        Ok(match self.glove.status() {
+            Some((s, _at)) => board_reading(Some(&s.board), s.link_connected && !s.host_lost),
+            None => board_reading(None, false),
+        })
+    }
+
+    fn actuate(&mut self, command: u8, _now_s: f64) -> anyhow::Result<()> {
+        self.glove.send(
+            command,
+            exograsp_net::glove::CMD_ARM,
+            self.frame_published_ns,
+        )
+    }
+
+    fn on_frame(&mut self, frame_number: u64) {
+        if let Some(ns) = exograsp_net::camera::published_ns_of(frame_number) {
+            self.frame_published_ns = ns;
+        }
+    }
+
+    fn set_object(&mut self, _extent_mm: Option<[f64; 3]>) {}
+
+    fn needs_real_time(&self) -> bool {
+        true
+    }
+
+    fn release(&mut self, _now_s: f64) -> anyhow::Result<Released> {
+        let start = Instant::now();
+        let mut open = false;
+        let mut closure = None;
+        while start.elapsed() < Duration::from_secs_f64(RELEASE_TIMEOUT_S) {
+            self.glove.send(
+                SERVO_STOP,
+                exograsp_net::glove::CMD_RELEASE,
+                self.frame_published_ns,
+            )?;
+            if let Some((s, _)) = self.glove.status() {
+                closure = Some(f64::from(s.board.closure_permille) / 1000.0);
+                if s.board.has_flag(flags::OPEN) {
+                    open = true;
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(Released {
+            open,
+            closure,
+            took_s: start.elapsed().as_secs_f64(),
+        })
     }
 }

@@ -154,6 +154,12 @@ impl RunOptions {
         if self.source.is_none() && self.script.is_none() && self.duration_s.is_none() {
             anyhow::bail!("without --source, give --script FILE or --duration-s S");
         }
+        if self.virtual_time && self.source.as_ref().is_some_and(SourceSpec::is_network) {
+            anyhow::bail!(
+                "--source {} is a live stream and runs in real time; drop --fast",
+                self.source_label()
+            );
+        }
         if self.virtual_time && self.actuator.needs_real_time() {
             anyhow::bail!(
                 "--actuator {} runs in real time; drop --fast",
@@ -546,6 +552,9 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         let out = self.control(&frame, &reading, requests, now_s);
         if out.state.mode.phase != self.st.phase.0 {
             self.st.phase = (out.state.mode.phase, now_s);
+        }
+        if let Some(p) = &frame {
+            self.actuator.on_frame(p.delivered.frame.frame.frame_number);
         }
         self.actuator.actuate(out.servo_command, now_s)?;
         let latency_ms = frame

@@ -6,6 +6,7 @@
 //! | `bag:FILE` | a RealSense recording, `.bag` or `.db3` (pure Rust) |
 //! | `realsense[:SERIAL][?OPTIONS]`, `realsense-bag:FILE` | librealsense (feature `realsense`) |
 //! | `sim:approach[:OBJECT][?KEY=VALUE&…]` | an approach sequence rendered live by `exograsp-sim` |
+//! | `zenoh[:KEYEXPR][?OPTIONS]` | frames from `exograsp node camera` (feature `zenoh`; options in `exograsp_net::session`) |
 //!
 //! The simulator's keys: `seed`, `frames`, `fps`, `size` (`WIDTHxHEIGHT`), `dwell_s`; what is not
 //! given comes from the caller's [`SimSpec`] defaults (for `run`, its `--seed`, `--sim-frames`,
@@ -152,7 +153,22 @@ pub enum SourceSpec {
     Recording(String),
     /// Live-rendered approach frames.
     Sim(SimSpec),
+    /// Frames from a camera node over Zenoh, read like a live camera (newest frame wins,
+    /// duplicates, gaps, timeouts and a lost node counted, reconnection).
+    #[cfg(feature = "zenoh")]
+    Zenoh {
+        /// The frames' key expression.
+        key: String,
+        /// Endpoints, scouting, timeouts.
+        config: exograsp_net::NetConfig,
+    },
 }
+
+/// Default key expression of `--source zenoh`.
+pub const DEFAULT_ZENOH_CAMERA_KEY: &str = "exograsp/camera/depth";
+
+/// Longest wait for one frame from a camera node before a (recoverable) timeout.
+pub const ZENOH_FRAME_TIMEOUT_S: f64 = 1.0;
 
 fn spec_error(spec: &str, message: String) -> SourceError {
     SourceError {
@@ -163,8 +179,8 @@ fn spec_error(spec: &str, message: String) -> SourceError {
 }
 
 const GRAMMAR: &str = "expected a frame folder (`dir:PATH` or PATH), `bag:FILE`, \
-     `sim:approach[:OBJECT][?KEY=VALUE&…]`, `realsense[:SERIAL][?OPTIONS]` or \
-     `realsense-bag:FILE`";
+     `sim:approach[:OBJECT][?KEY=VALUE&…]`, `realsense[:SERIAL][?OPTIONS]`, \
+     `realsense-bag:FILE` or `zenoh[:KEYEXPR][?OPTIONS]`";
 
 /// The simulator's keys, for messages.
 const SIM_KEYS: &str = "seed, frames, fps, size, dwell_s, protocol, distractors, \
@@ -194,6 +210,9 @@ impl SourceSpec {
             || spec.starts_with("realsense-bag:")
         {
             return Ok(SourceSpec::Recording(spec.to_string()));
+        }
+        if spec == "zenoh" || spec.starts_with("zenoh:") || spec.starts_with("zenoh?") {
+            return parse_zenoh(spec);
         }
         let dir = spec.strip_prefix("dir:").unwrap_or(spec);
         if dir.is_empty() {
@@ -255,6 +274,8 @@ impl SourceSpec {
             }
             SourceSpec::Recording(spec) => exograsp_recording::open_source(spec)?,
             SourceSpec::Sim(s) => Box::new(SimSource::new(s)?),
+            #[cfg(feature = "zenoh")]
+            SourceSpec::Zenoh { key, config } => open_zenoh(key, config)?,
         })
     }
 
@@ -265,6 +286,8 @@ impl SourceSpec {
             SourceSpec::Folder { .. } => Some(fps.unwrap_or(DEFAULT_FOLDER_FPS)),
             SourceSpec::Sim(s) => Some(s.fps),
             SourceSpec::Recording(_) => fps,
+            #[cfg(feature = "zenoh")]
+            SourceSpec::Zenoh { .. } => None,
         };
         Ok(Feed {
             inner: self.open_inner(fps)?,
@@ -272,6 +295,7 @@ impl SourceSpec {
             index: 0,
             first_ts: None,
             looping: None,
+            on_arrival: self.is_network(),
         })
     }
 
@@ -279,6 +303,12 @@ impl SourceSpec {
     /// once more, for ever (soak tests, demonstrations); frame numbers keep increasing across
     /// passes. Needs a fixed rate: a recording needs `fps`.
     pub fn open_feed_looping(&self, fps: Option<f64>) -> Result<Feed, SourceError> {
+        if self.is_network() {
+            return Err(spec_error(
+                &self.describe(),
+                "a camera node's stream is live: it cannot be played in a loop".into(),
+            ));
+        }
         let mut feed = self.open_feed(fps)?;
         if feed.fps.is_none() {
             return Err(spec_error(
@@ -309,11 +339,23 @@ impl SourceSpec {
         matches!(self, SourceSpec::Sim(_))
     }
 
+    /// Whether the source is a camera node on the network (live: real time only, frames
+    /// handed on as they arrive).
+    pub fn is_network(&self) -> bool {
+        #[cfg(feature = "zenoh")]
+        if let SourceSpec::Zenoh { .. } = self {
+            return true;
+        }
+        false
+    }
+
     /// A short description for messages and the log.
     pub fn describe(&self) -> String {
         match self {
             SourceSpec::Folder { dir, .. } => format!("dir:{}", dir.display()),
             SourceSpec::Recording(s) => s.clone(),
+            #[cfg(feature = "zenoh")]
+            SourceSpec::Zenoh { key, config } => format!("zenoh:{key} ({})", config.describe()),
             SourceSpec::Sim(s) if s.protocol == Protocol::Approach && s.distractors == (0, 0) => {
                 format!(
                     "sim:approach:{} (seed {}, {} frames + {} s dwell at {} fps, {}x{})",
@@ -346,6 +388,57 @@ impl SourceSpec {
 /// with the simulator's defaults.
 pub fn open(spec: &str, sim: &SimSpec) -> Result<Box<dyn DepthSource>, SourceError> {
     SourceSpec::parse(spec, sim)?.open(None)
+}
+
+#[cfg(feature = "zenoh")]
+fn parse_zenoh(spec: &str) -> Result<SourceSpec, SourceError> {
+    let (key, config) =
+        exograsp_net::session::parse_spec("--source", spec, DEFAULT_ZENOH_CAMERA_KEY)
+            .map_err(|e| spec_error(spec, e.to_string()))?;
+    Ok(SourceSpec::Zenoh { key, config })
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn parse_zenoh(spec: &str) -> Result<SourceSpec, SourceError> {
+    Err(spec_error(
+        spec,
+        "frames from a camera node need the `zenoh` feature (cargo build -p exograsp \
+         --features zenoh)"
+            .into(),
+    ))
+}
+
+/// A camera node's stream under the live source's supervision: 1 s frame timeout, a lost node
+/// is waited for (reconnect forever, the supervisor decides what a stale camera means); the
+/// first frame is awaited here so that an unreachable node is reported before the run starts.
+#[cfg(feature = "zenoh")]
+fn open_zenoh(
+    key: &str,
+    config: &exograsp_net::NetConfig,
+) -> Result<Box<dyn DepthSource>, SourceError> {
+    use exograsp_recording::live::supervisor::{LiveSource, ReconnectPolicy, SystemClock};
+    let fail = |message: String| SourceError {
+        origin: format!("zenoh:{key}"),
+        message,
+        recoverable: false,
+    };
+    let camera = exograsp_net::camera::ZenohCamera::new(key, config.clone())
+        .map_err(|e| fail(format!("{e:#}")))?;
+    let mut live = LiveSource::new(
+        camera,
+        SystemClock::default(),
+        std::time::Duration::from_secs_f64(ZENOH_FRAME_TIMEOUT_S),
+        None,
+        false,
+        ReconnectPolicy {
+            max_attempts: None,
+            initial_backoff: std::time::Duration::from_millis(100),
+            max_backoff: std::time::Duration::from_millis(500),
+            ..ReconnectPolicy::default()
+        },
+    );
+    live.start()?;
+    Ok(Box::new(live))
 }
 
 fn parse_sim(spec: &str, rest: &str, defaults: &SimSpec) -> Result<SimSpec, SourceError> {
@@ -528,6 +621,8 @@ pub struct Feed {
     index: u64,
     first_ts: Option<f64>,
     looping: Option<Looping>,
+    /// Live network frames: each is due as it arrives (no schedule of its own).
+    on_arrival: bool,
 }
 
 impl Feed {
@@ -539,6 +634,7 @@ impl Feed {
             index: 0,
             first_ts: None,
             looping: None,
+            on_arrival: false,
         }
     }
 
@@ -585,6 +681,7 @@ impl Feed {
             l.last_timestamp_s = Some(frame.timestamp_s);
         }
         let due_s = match self.fps {
+            _ if self.on_arrival => 0.0,
             Some(fps) => n as f64 / fps,
             None => {
                 let t0 = *self.first_ts.get_or_insert(frame.timestamp_s);

@@ -255,10 +255,12 @@ impl Summary {
         ));
         if let Some(c) = &d.camera {
             out.push(format!(
-                "camera: {} frames handed on, {} duplicates dropped, {} skipped for the rate, {} \
-                 timeouts, {} disconnects, {} reconnects ({} failed reopens)",
+                "camera: {} frames handed on, {} duplicates dropped, {} missing (frame-number \
+                 gaps), {} skipped for the rate, {} timeouts, {} disconnects, {} reconnects ({} \
+                 failed reopens)",
                 c.delivered,
                 c.duplicates,
+                c.gaps,
                 c.rate_skipped,
                 c.timeouts,
                 c.disconnects,

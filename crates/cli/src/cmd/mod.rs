@@ -4,6 +4,8 @@ pub mod demo;
 pub mod detect;
 pub mod eval;
 pub mod link;
+#[cfg(feature = "zenoh")]
+pub mod node;
 pub mod record;
 pub mod render;
 pub mod run;

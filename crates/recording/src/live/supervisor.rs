@@ -274,6 +274,7 @@ pub struct LiveSource<B, C = SystemClock> {
     rate_hz: Option<f64>,
     consecutive_timeouts: u32,
     stale_since: Option<Duration>,
+    last_number: Option<u64>,
     stats: StreamStats,
 }
 
@@ -302,6 +303,7 @@ impl<B: CameraBackend, C: Clock> LiveSource<B, C> {
             rate_hz,
             consecutive_timeouts: 0,
             stale_since: None,
+            last_number: None,
             stats: StreamStats::default(),
         }
     }
@@ -364,6 +366,7 @@ impl<B: CameraBackend, C: Clock> LiveSource<B, C> {
         self.duplicates.reset();
         self.consecutive_timeouts = 0;
         self.stale_since = None;
+        self.last_number = None;
         self.state = State::Streaming { first_frame: true };
     }
 
@@ -482,6 +485,14 @@ impl<B: CameraBackend, C: Clock> DepthSource for LiveSource<B, C> {
                                 continue;
                             }
                             self.stale_since = None;
+                            // A counter that moves on by more than one skipped frames (a
+                            // counter that restarts is a new stream, no gap).
+                            if let Some(last) = self.last_number {
+                                if raw.frame_number > last + 1 {
+                                    self.stats.gaps += raw.frame_number - last - 1;
+                                }
+                            }
+                            self.last_number = Some(raw.frame_number);
                             if let Some(rate) = &mut self.rate {
                                 if !rate.admit(raw.timestamp_ms) {
                                     self.stats.rate_skipped += 1;

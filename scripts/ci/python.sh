@@ -30,6 +30,12 @@ echo "== python: rustfmt, clippy"
 cargo fmt --manifest-path "$manifest" -- --check
 cargo clippy --manifest-path "$manifest" --all-targets -- -D warnings
 
+# In CI the wheel is built without link-time optimisation: it is tested, not shipped, and thin
+# LTO doubles the build. The wheel's size and build time in the README are those of a
+# `maturin build --release` with the crate's own profile (thin LTO).
+if [[ "${CI:-}" == true ]]; then
+    export CARGO_PROFILE_RELEASE_LTO=false
+fi
 echo "== python: wheel (maturin build --release)"
 rm -rf "$dir/wheels"
 start=$(date +%s)

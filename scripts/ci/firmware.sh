@@ -24,8 +24,16 @@ if [ ${#missing[@]} -gt 0 ]; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-rustup toolchain install "$NIGHTLY" --profile minimal --component rust-src
-rustup target add riscv32imc-unknown-none-elf
+# The toolchains come from rustup's distribution server, which is not one of the package
+# registries every CI machine reaches: without it the step says so and stops here (the rest of
+# CI goes on), rather than failing on the network.
+if ! rustup toolchain install "$NIGHTLY" --profile minimal --component rust-src ||
+    ! rustup target add riscv32imc-unknown-none-elf; then
+    echo "== firmware: SKIPPED: rustup could not install $NIGHTLY with rust-src and the" \
+        "riscv32imc-unknown-none-elf target (no access to its distribution server?);" \
+        "the boards, the no_std build and the emulated Uno were not checked" >&2
+    exit 0
+fi
 
 echo "== firmware: no_std crates (exograsp-firmware, exograsp-protocol) for riscv32imc-unknown-none-elf"
 cargo build --release --locked -p exograsp-firmware -p exograsp-protocol \

@@ -443,7 +443,7 @@ mod tests {
             &mut hist,
         );
         assert_eq!(d, 11);
-        // 8 m: even d = 1 is sparse, ε grows to keep r = 2 points per ε.
+        // 8 m: even d = 1 is sparse, ε grows to keep r spacings per ε.
         let (d, e, _) = adaptive_sampling(
             &flat(640, 480, 8000),
             &i(640, 480, 525.0),
@@ -452,7 +452,7 @@ mod tests {
             &mut hist,
         );
         assert_eq!(d, 1);
-        assert!((e - 2.0 * 8005.0 / 525.0).abs() < 0.1, "{e}");
+        assert!((e - cfg.spacing_ratio * 8005.0 / 525.0).abs() < 0.1, "{e}");
         // Exact mode stays exact; off = the fixed values.
         let exact = CloudConfig {
             decimation: 1,

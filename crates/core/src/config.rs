@@ -40,8 +40,9 @@ pub struct CloudConfig {
     /// apart (0.3–3 m scenes), and frames larger than 640×480 keep about `max_points` points.
     /// Default on; off = the fixed `decimation` and `density.epsilon_mm` (the paper's form).
     pub range_adaptive: bool,
-    /// Range-adaptive: ε over the largest allowed point spacing at the median depth. Default 2
-    /// (a flat surface then has ≥ π·2² ≈ 12 points within ε, above DBSCAN's μ = 10).
+    /// Range-adaptive: ε over the largest allowed point spacing at the median depth. Default 2.5:
+    /// a surface then has π·2.5² ≈ 20 points within ε facing the camera and ≈ 10 (DBSCAN's μ)
+    /// at 60° from facing it (2 gave 12 and 6: the sides of boxes at 1 m broke up).
     pub spacing_ratio: f64,
     /// Range-adaptive: the point budget that sets the coarsest decimation of a large frame,
     /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 25600 (1280×720 keeps
@@ -59,7 +60,7 @@ impl Default for CloudConfig {
             decimation: 6,
             voxel_mm: 0.0,
             range_adaptive: true,
-            spacing_ratio: 2.0,
+            spacing_ratio: 2.5,
             max_points: 25600,
         }
     }
@@ -242,6 +243,16 @@ pub struct DbscanConfig {
     /// μ: a core point has at least μ points (itself included) within ε. Default 10
     /// (Open3D's usual `min_points = 10`).
     pub mu: usize,
+    /// μ follows the depth of each point (not in the paper): a depth camera's points on a
+    /// surface are z·d / f apart, so a surface beyond the depth the sampling was set for
+    /// (ε = `cloud.spacing_ratio` spacings) has fewer than μ points within ε and is all noise
+    /// (a bowl at the far end of a table seen from 1 m). Point i's minimum is
+    /// μ_i = clamp(round(μ · (ε / (r · s_i))²), `mu_min`, μ), s_i its spacing, r =
+    /// `cloud.spacing_ratio`: μ up to that depth, the same density of a surface beyond.
+    /// Default on; off = μ for every point.
+    pub range_adaptive_mu: bool,
+    /// Smallest μ_i of `range_adaptive_mu`. Default 4.
+    pub mu_min: usize,
 }
 
 impl Default for DbscanConfig {
@@ -249,6 +260,8 @@ impl Default for DbscanConfig {
         Self {
             epsilon_mm: None,
             mu: 10,
+            range_adaptive_mu: true,
+            mu_min: 4,
         }
     }
 }
@@ -278,6 +291,47 @@ impl Default for TargetConfig {
         Self {
             rule: TargetRule::Norm,
             min_cluster_points: 30,
+        }
+    }
+}
+
+/// Step 5b: splitting clusters of touching or stacked objects along concave creases
+/// ([`crate::separate`]; not in the paper).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SeparationConfig {
+    /// Whether DBSCAN's clusters are split. Default on; off = the paper's clusters.
+    pub enabled: bool,
+    /// Smallest fold angle of a concave crease, degrees (0° = a straight line). Default 25°:
+    /// the valley where a box stands on another is 90°, a bowl's inside folds ~30° over the
+    /// 40 mm chord (its inside is merged back as a cavity), sensor noise on a flat face a few
+    /// degrees.
+    pub concavity_deg: f64,
+    /// Half chord of the crease test, mm (the grid step is chosen per point from its depth).
+    /// Default 20 mm, the DBSCAN ε.
+    pub baseline_mm: f64,
+    /// Depth noise at 0 m, mm; the crease's depth must exceed noise_mm · (1 + (z / 1 m)²).
+    /// Default 1.5 mm (D415 and Kinect-class sensors at 0.5–1 m).
+    pub noise_mm: f64,
+    /// Fewest points of a segment that may become its own cluster; smaller pieces join a
+    /// neighbour. Default 20.
+    pub min_segment_points: usize,
+    /// Widen every crease by one grid cell, closing the cut where a valley bends round a
+    /// corner (a low box against a taller, wider one). Default off: on mOSD learn it raises
+    /// instance recall 0.902 → 0.938, but it also cuts the simulator's pear (two spheres, a
+    /// sharp 120° valley at the neck) in two, 0.970 → 0.960 target accuracy on the seed-2 set.
+    pub dilate: bool,
+}
+
+impl Default for SeparationConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            concavity_deg: 60.0,
+            baseline_mm: 20.0,
+            noise_mm: 1.5,
+            min_segment_points: 20,
+            dilate: false,
         }
     }
 }
@@ -331,6 +385,8 @@ pub struct DetectConfig {
     pub residual: ResidualConfig,
     /// Step 5.
     pub dbscan: DbscanConfig,
+    /// Step 5b: splitting touching and stacked objects.
+    pub separation: SeparationConfig,
     /// Steps 6–7, eq. 14.
     pub target: TargetConfig,
     /// Eq. 15.
@@ -475,6 +531,8 @@ impl DetectConfig {
                 "prosac.refit=false",
                 "prosac.min_support=3",
                 "residual.drop_far_side=false",
+                "separation.enabled=false",
+                "dbscan.range_adaptive_mu=false",
                 "target.min_cluster_points=1",
                 "min_valid_points=3",
             ]),
@@ -527,6 +585,37 @@ impl DetectConfig {
             "cloud.spacing_ratio",
             "a value in 1..=10",
             c.spacing_ratio,
+        )?;
+        check(
+            self.dbscan.mu_min >= 1 && self.dbscan.mu_min <= self.dbscan.mu.max(1),
+            "dbscan.mu_min",
+            "an integer in 1..=dbscan.mu",
+            self.dbscan.mu_min,
+        )?;
+        let sp = &self.separation;
+        check(
+            sp.concavity_deg.is_finite() && sp.concavity_deg > 0.0 && sp.concavity_deg < 180.0,
+            "separation.concavity_deg",
+            "an angle in (0, 180) degrees",
+            sp.concavity_deg,
+        )?;
+        check(
+            finite_pos(sp.baseline_mm),
+            "separation.baseline_mm",
+            "a finite value > 0",
+            sp.baseline_mm,
+        )?;
+        check(
+            sp.noise_mm.is_finite() && sp.noise_mm >= 0.0,
+            "separation.noise_mm",
+            "a finite value >= 0",
+            sp.noise_mm,
+        )?;
+        check(
+            sp.min_segment_points >= 1,
+            "separation.min_segment_points",
+            "an integer >= 1",
+            sp.min_segment_points,
         )?;
         check(
             c.max_points >= 100,
@@ -664,6 +753,7 @@ impl Default for DetectConfig {
             plane: PlaneConfig::default(),
             residual: ResidualConfig::default(),
             dbscan: DbscanConfig::default(),
+            separation: SeparationConfig::default(),
             target: TargetConfig::default(),
             control: ControlLawConfig::default(),
             min_valid_points: 1000,

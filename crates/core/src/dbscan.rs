@@ -37,22 +37,34 @@ pub struct Dbscan {
     count_pos: Vec<u32>,
     core_pos: Vec<bool>,
     label_pos: Vec<i32>,
-    /// Per point: min(|N_ε|, μ) and cluster (the results).
-    counts: Vec<u32>,
+    /// Per point: core flag and cluster (the results).
+    core: Vec<bool>,
     labels: Vec<i32>,
     queue: Vec<u32>,
     remaining: Vec<u32>,
-    mu: usize,
 }
 
 impl Dbscan {
     /// Clusters the points (x, y, z) (mm) with radius `epsilon_mm` and minimum points `mu`;
     /// returns the number of clusters K. Labels are then in [`Dbscan::labels`].
     pub fn run(&mut self, x: &[f32], y: &[f32], z: &[f32], epsilon_mm: f32, mu: usize) -> usize {
+        self.run_with_min_points(x, y, z, epsilon_mm, mu, None)
+    }
+
+    /// As [`Dbscan::run`], with a per-point minimum `min_points[i]` (each at most `mu`) instead of
+    /// μ for the core test of point i (`dbscan.range_adaptive_mu`).
+    pub fn run_with_min_points(
+        &mut self,
+        x: &[f32],
+        y: &[f32],
+        z: &[f32],
+        epsilon_mm: f32,
+        mu: usize,
+        min_points: Option<&[u32]>,
+    ) -> usize {
         self.grid.build(x, y, z, epsilon_mm);
         let grid = &self.grid;
         let n = grid.len();
-        self.mu = mu;
         let mu32 = mu.min(u32::MAX as usize) as u32;
         let eps2 = grid.epsilon2_mm2();
         let order = grid.order();
@@ -62,8 +74,17 @@ impl Dbscan {
         // Only "|N_ε| ≥ μ?" matters: counting stops at μ.
         grid.neighbour_counts_capped_by_position(&mut self.count_pos, mu32);
         self.core_pos.clear();
-        self.core_pos
-            .extend(self.count_pos.iter().map(|&c| c >= mu32));
+        match min_points {
+            None => self
+                .core_pos
+                .extend(self.count_pos.iter().map(|&c| c >= mu32)),
+            Some(m) => self.core_pos.extend(
+                self.count_pos
+                    .iter()
+                    .zip(order)
+                    .map(|(&c, &i)| c >= m[i as usize].min(mu32)),
+            ),
+        }
         self.label_pos.clear();
         self.label_pos.resize(n, UNSET);
         // Unlabelled core points left in each cell: cells with none are skipped in the expansion.
@@ -137,11 +158,11 @@ impl Dbscan {
         // Back to point indices.
         self.labels.clear();
         self.labels.resize(n, NOISE);
-        self.counts.clear();
-        self.counts.resize(n, 0);
+        self.core.clear();
+        self.core.resize(n, false);
         for (p, &i) in order.iter().enumerate() {
             self.labels[i as usize] = self.label_pos[p];
-            self.counts[i as usize] = self.count_pos[p];
+            self.core[i as usize] = self.core_pos[p];
         }
         k as usize
     }
@@ -153,7 +174,7 @@ impl Dbscan {
 
     /// Core / border / noise kind of point `i` of the last run.
     pub fn kind(&self, i: usize) -> PointKind {
-        if self.counts[i] as usize >= self.mu {
+        if self.core[i] {
             PointKind::Core
         } else if self.labels[i] >= 0 {
             PointKind::Border
@@ -228,6 +249,28 @@ pub fn dbscan_brute_force(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn per_point_minimum_makes_a_sparse_surface_a_cluster() {
+        // A 10 mm lattice with ε = 15 mm: 9 points (itself included) within ε of an inner point.
+        let (mut x, mut y, mut z) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..12 {
+            for j in 0..12 {
+                x.push(i as f32 * 10.0);
+                y.push(j as f32 * 10.0);
+                z.push(1000.0);
+            }
+        }
+        let mut d = Dbscan::default();
+        assert_eq!(d.run(&x, &y, &z, 15.0, 10), 0, "μ = 10: all noise");
+        let far = vec![8u32; x.len()];
+        assert_eq!(d.run_with_min_points(&x, &y, &z, 15.0, 10, Some(&far)), 1);
+        assert!(d.labels().iter().all(|&l| l == 0));
+        assert_eq!(d.kind(5 * 12 + 5), PointKind::Core);
+        // A minimum above μ is capped at μ.
+        let high = vec![50u32; x.len()];
+        assert_eq!(d.run_with_min_points(&x, &y, &z, 15.0, 9, Some(&high)), 1);
+    }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]

@@ -13,6 +13,7 @@
 //! | PROSAC plane | [`prosac`] | eq. 6–9 |
 //! | support plane among several PROSAC planes | [`support`] | (not in the paper) |
 //! | residual H_t, DBSCAN (ε, μ) | [`dbscan`] | Section II-C |
+//! | touching / stacked objects split at concave creases | [`separate`] | (not in the paper) |
 //! | PCA centroid, scene graph G_t, target | [`pca`], [`target`] | eq. 14 |
 //! | control law | [`target::control_state`] | eq. 15 |
 #![deny(missing_docs)]
@@ -31,6 +32,7 @@ pub mod pipeline;
 pub mod prosac;
 pub mod rng;
 pub mod scene;
+pub mod separate;
 pub mod support;
 pub mod target;
 

@@ -10,6 +10,7 @@ use crate::grid::Grid;
 use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
 use crate::scene::{Cluster, Detection, Edge, StageTimes, Status};
+use crate::separate::{SeparationInput, Separator};
 use crate::support::{unit, SupportSearch};
 use crate::target::{control_state, select_target};
 use crate::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
@@ -42,6 +43,11 @@ pub struct Detector {
     /// Up direction from an IMU (camera frame, unit), replacing `plane.up` while set.
     up_hint: Option<[f64; 3]>,
     dbscan: Dbscan,
+    separator: Separator,
+    separated: bool,
+    occupied: Vec<bool>,
+    min_points: Vec<u32>,
+    cells: Vec<u32>,
     /// Depth histogram of the range-adaptive rule.
     depth_hist: Vec<u32>,
     /// ε of the last frame, mm (`density.epsilon_mm`, or the range-adaptive one).
@@ -76,6 +82,11 @@ impl Detector {
             support: SupportSearch::default(),
             up_hint: None,
             dbscan: Dbscan::default(),
+            separator: Separator::default(),
+            separated: false,
+            occupied: Vec::new(),
+            min_points: Vec::new(),
+            cells: Vec::new(),
             depth_hist: Vec::new(),
             epsilon_mm: 0.0,
             point_labels: Vec::new(),
@@ -282,18 +293,79 @@ impl Detector {
         times.residual = ms(t3, t4);
 
         // Step 5: DBSCAN (ε, μ) on H_t.
-        let k = self.dbscan.run(
+        let eps_dbscan = (cfg.dbscan_epsilon_mm() * eps_mm / cfg.density.epsilon_mm) as f32;
+        let min_points = if cfg.dbscan.range_adaptive_mu {
+            // μ_i = clamp(round(μ · (ε / (r · s_i))²), mu_min, μ), s_i = z_i · d / f.
+            let f = 0.5 * (intrinsics.fx + intrinsics.fy);
+            let s_ref = f64::from(eps_dbscan) / cfg.cloud.spacing_ratio;
+            let k_mm2 = (s_ref * f / f64::from(self.cloud.decimation())).powi(2);
+            let (mu, lo) = (cfg.dbscan.mu as f64, cfg.dbscan.mu_min as f64);
+            self.min_points.clear();
+            self.min_points.extend(
+                self.hz
+                    .iter()
+                    .map(|&z| (mu * k_mm2 / f64::from(z).powi(2)).round().clamp(lo, mu) as u32),
+            );
+            Some(self.min_points.as_slice())
+        } else {
+            None
+        };
+        let k = self.dbscan.run_with_min_points(
             &self.hx,
             &self.hy,
             &self.hz,
-            (cfg.dbscan_epsilon_mm() * eps_mm / cfg.density.epsilon_mm) as f32,
+            eps_dbscan,
             cfg.dbscan.mu,
+            min_points,
         );
+        // Step 5b: touching and stacked objects split at concave creases.
+        let k = if cfg.separation.enabled && cfg.cloud.voxel_mm == 0.0 && k > 0 {
+            let (w, h) = self.cloud.image_size();
+            let dcm = self.cloud.decimation();
+            let (cols, rows) = (w.div_ceil(dcm), h.div_ceil(dcm));
+            let cell_of = |px: u32| (px / w / dcm) * cols + (px % w) / dcm;
+            self.occupied.clear();
+            self.occupied.resize((cols * rows) as usize, false);
+            for &px in &self.cloud.pixel {
+                self.occupied[cell_of(px) as usize] = true;
+            }
+            self.cells.clear();
+            self.cells.extend(
+                self.residual
+                    .iter()
+                    .map(|&i| cell_of(self.cloud.pixel[i as usize])),
+            );
+            let input = SeparationInput {
+                x: &self.hx,
+                y: &self.hy,
+                z: &self.hz,
+                cell: &self.cells,
+                cols,
+                rows,
+                occupied: &self.occupied,
+                focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
+                decimation: dcm,
+                epsilon_mm: eps_dbscan,
+                plane: fit.plane,
+            };
+            let k2 = self
+                .separator
+                .run(&input, self.dbscan.labels(), k, &cfg.separation);
+            self.separated = true;
+            k2
+        } else {
+            self.separated = false;
+            k
+        };
         let t5 = clock.now_ns();
         times.dbscan = ms(t4, t5);
 
         // Step 6: per-cluster PCA → G_t.
-        let labels = self.dbscan.labels();
+        let labels = if self.separated {
+            self.separator.labels()
+        } else {
+            self.dbscan.labels()
+        };
         self.member_start.clear();
         self.member_start.resize(k + 1, 0);
         for &l in labels {

@@ -28,7 +28,8 @@
 //!    candidate, the first plane (the paper's π*).
 //!
 //! The rejected candidates that rise more than `plane.stand_height_mm` above the chosen support
-//! (walls, cupboard sides) are background: their inliers leave the residual H_t. (A rule by the
+//! with at least half of their inliers higher than half that height (walls, cupboard sides) are
+//! background: their inliers leave the residual H_t. (A rule by the
 //! candidate's extent was tried and dropped: a plane's inliers take in coplanar faces of several
 //! boxes, and it removed object faces on mOSD, 0.867 → 0.800 target accuracy.)
 //!
@@ -283,20 +284,30 @@ impl SupportSearch {
         };
         self.chosen = chosen;
 
-        // Rise of the other candidates above the chosen support: walls are background.
+        // Rise of the other candidates above the chosen support: walls are background. A
+        // candidate is a wall when most of its inliers rise above half `stand_height_mm`; its
+        // highest inlier alone is not enough, since a plane through an object's face also takes
+        // in the few far points (the room beyond the table) that happen to lie on it.
         let support = self.candidates[chosen].fit.plane;
         let k_all = self.candidates.len();
         let mut rise = [0f32; 8];
+        let mut high = [0usize; 8];
+        let mut total = [0usize; 8];
+        let half = (pc.stand_height_mm * 0.5) as f32;
         for i in 0..n {
             let o = self.owner[i] as usize;
             if o != 0 && o - 1 != chosen {
-                rise[o - 1] = rise[o - 1].max(signed(&support, x[i], y[i], z[i]));
+                let h = signed(&support, x[i], y[i], z[i]);
+                rise[o - 1] = rise[o - 1].max(h);
+                total[o - 1] += 1;
+                high[o - 1] += usize::from(h > half);
             }
         }
         for k in 0..k_all {
             self.candidates[k].rise_mm = f64::from(rise[k]);
-            self.background
-                .push(k != chosen && f64::from(rise[k]) > pc.stand_height_mm);
+            self.background.push(
+                k != chosen && f64::from(rise[k]) > pc.stand_height_mm && 2 * high[k] >= total[k],
+            );
         }
         let mut fit = self.candidates[chosen].fit;
         if chosen != 0 {

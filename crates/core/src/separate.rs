@@ -1,0 +1,668 @@
+//! Step 5b: object separation by surface geometry (not in the paper) — DBSCAN clusters of
+//! touching or stacked objects split along their concave creases.
+//!
+//! DBSCAN joins everything ε-connected, so two objects that touch (a box against a box, a
+//! cereal box standing on another) are one cluster. Where two convex objects meet, their
+//! surfaces form a **concave crease** (a valley, seen from the camera): the top face of the lower
+//! box meets the front face of the upper one, or the far object's face meets the near one's
+//! silhouette. Convex surfaces (a box edge, a cylinder) and flat ones never do. This is the
+//! convexity criterion of LCCP (Stein et al., CVPR 2014), applied on the organised point grid
+//! of the decimated image instead of on supervoxels:
+//!
+//! 1. **Creases.** For every clustered point b and each of the four grid directions (row,
+//!    column, both diagonals), the points a and c at `s` cells before and after it in the same
+//!    cluster — `s` chosen so that s·(point spacing at b's depth) ≈ `separation.baseline_mm` —
+//!    form a chord. b is on a concave crease when the chord's midpoint lies nearer the camera
+//!    than b (along b's ray) by more than the depth noise δ(z) = `noise_mm` · (1 + (z / 1 m)²)
+//!    and the fold angle between b→a and b→c (0° on a straight line) is at least
+//!    `separation.concavity_deg`.
+//! 2. **Segments.** Connected components of the cluster's non-crease points over the 8-neighbour
+//!    grid (points within the DBSCAN ε in 3-D; one empty grid cell — missing depth — may be
+//!    stepped over, a crease point may not).
+//! 3. A cluster with fewer than two segments of at least `separation.min_segment_points` stays
+//!    whole. Otherwise every other point of the cluster (crease points, small segments) joins
+//!    the segment that reaches it first over the same grid (breadth first, all segments at
+//!    once); points no segment reaches join the segment with the nearest centroid.
+//! 4. **Merges back.** A segment that touches no other segment of its cluster (it was cut off by
+//!    missing depth, not by a crease) rejoins the nearest one. A segment enclosed by another in
+//!    the image (its grid box inside the other's) whose median height above the table is below
+//!    the other's is a cavity — a bowl's or a mug's inside, concave all round — and rejoins it.
+//!    An object standing on another is higher than it and stays apart.
+//!
+//! Cost is linear in the number of clustered points (a few grid look-ups per point).
+//! `separation.enabled = false` (the `paper` preset) keeps DBSCAN's clusters.
+
+use crate::config::SeparationConfig;
+use crate::scene::Plane;
+
+const EMPTY: u32 = u32::MAX;
+const UNASSIGNED: u32 = u32::MAX;
+
+/// The inputs of one frame's separation: the residual H_t's coordinates with their DBSCAN labels
+/// and grid cells.
+#[derive(Debug, Clone, Copy)]
+pub struct SeparationInput<'a> {
+    /// Coordinates of the residual points, mm.
+    pub x: &'a [f32],
+    /// y, mm.
+    pub y: &'a [f32],
+    /// z, mm.
+    pub z: &'a [f32],
+    /// Grid cell (decimation block) of each residual point, `row * cols + col`.
+    pub cell: &'a [u32],
+    /// Grid size in cells (columns, rows).
+    pub cols: u32,
+    /// Rows.
+    pub rows: u32,
+    /// Which cells hold any cloud point at all (residual or not): a cell without is missing depth.
+    pub occupied: &'a [bool],
+    /// Mean focal length, px, and the decimation (pixels per cell): spacing = z · d / f.
+    pub focal_px: f64,
+    /// Pixels per grid cell.
+    pub decimation: u32,
+    /// DBSCAN ε in effect, mm.
+    pub epsilon_mm: f32,
+    /// The support plane (heights above it).
+    pub plane: Plane,
+}
+
+/// Separation with reusable buffers.
+#[derive(Debug, Default, Clone)]
+pub struct Separator {
+    cell_point: Vec<u32>,
+    crease: Vec<bool>,
+    dilated: Vec<bool>,
+    segment: Vec<u32>,
+    queue: Vec<u32>,
+    next: Vec<u32>,
+    labels: Vec<i32>,
+    // Per segment scratch.
+    seg_cluster: Vec<u32>,
+    seg_size: Vec<u32>,
+    seg_final: Vec<u32>,
+    seg_box: Vec<[u32; 4]>,
+    seg_sum: Vec<[f64; 3]>,
+    heights: Vec<f32>,
+    seg_height: Vec<f32>,
+    touch: Vec<(u32, u32)>,
+    parent: Vec<u32>,
+    large_per_cluster: Vec<u32>,
+    counts: Vec<u32>,
+    per_cluster_count: Vec<u32>,
+    /// Number of crease points of the last frame.
+    pub crease_points: usize,
+    /// Number of DBSCAN clusters split in the last frame.
+    pub clusters_split: usize,
+}
+
+impl Separator {
+    /// The labels after separation (same length as the input; `NOISE` stays noise), valid after
+    /// [`Separator::run`].
+    pub fn labels(&self) -> &[i32] {
+        &self.labels
+    }
+
+    /// Splits the DBSCAN `labels` (K clusters) of `input`; returns the new cluster count. Cluster
+    /// ids are renumbered 0, 1, … in order of each cluster's lowest point index.
+    pub fn run(
+        &mut self,
+        input: &SeparationInput<'_>,
+        labels: &[i32],
+        k: usize,
+        cfg: &SeparationConfig,
+    ) -> usize {
+        let n = labels.len();
+        self.labels.clear();
+        self.labels.extend_from_slice(labels);
+        self.crease_points = 0;
+        self.clusters_split = 0;
+        if k == 0 || n == 0 {
+            return k;
+        }
+        let (cols, rows) = (input.cols as i64, input.rows as i64);
+        self.cell_point.clear();
+        self.cell_point.resize((cols * rows) as usize, EMPTY);
+        for h in 0..n {
+            if labels[h] >= 0 {
+                self.cell_point[input.cell[h] as usize] = h as u32;
+            }
+        }
+        let (x, y, z) = (input.x, input.y, input.z);
+        let at = |cp: &[u32], cx: i64, cy: i64| -> u32 {
+            if cx < 0 || cy < 0 || cx >= cols || cy >= rows {
+                EMPTY
+            } else {
+                cp[(cy * cols + cx) as usize]
+            }
+        };
+        // 1. Creases.
+        let cos_fold = (std::f64::consts::PI - cfg.concavity_deg.to_radians()).cos() as f32;
+        let spacing_per_mm = input.decimation as f64 / input.focal_px;
+        self.crease.clear();
+        self.crease.resize(n, false);
+        const DIRS: [(i64, i64); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
+        for h in 0..n {
+            let l = labels[h];
+            if l < 0 {
+                continue;
+            }
+            let (bx, by, bz) = (x[h], y[h], z[h]);
+            let spacing_mm = f64::from(bz) * spacing_per_mm;
+            let s = ((cfg.baseline_mm / spacing_mm).round() as i64).clamp(1, 16);
+            let zm = f64::from(bz) / 1000.0;
+            let noise = (cfg.noise_mm * (1.0 + zm * zm)) as f32;
+            let c0 = input.cell[h] as i64;
+            let (cx, cy) = (c0 % cols, c0 / cols);
+            let inv_r = 1.0 / (bx * bx + by * by + bz * bz).sqrt();
+            let ray = [bx * inv_r, by * inv_r, bz * inv_r];
+            for (dx, dy) in DIRS {
+                let a = at(&self.cell_point, cx - s * dx, cy - s * dy);
+                let c = at(&self.cell_point, cx + s * dx, cy + s * dy);
+                if a == EMPTY || c == EMPTY {
+                    continue;
+                }
+                let (a, c) = (a as usize, c as usize);
+                if labels[a] != l || labels[c] != l {
+                    continue;
+                }
+                let va = [x[a] - bx, y[a] - by, z[a] - bz];
+                let vc = [x[c] - bx, y[c] - by, z[c] - bz];
+                // Midpoint minus b, along the ray: negative = the chord passes in front of b.
+                let along = 0.5
+                    * ((va[0] + vc[0]) * ray[0]
+                        + (va[1] + vc[1]) * ray[1]
+                        + (va[2] + vc[2]) * ray[2]);
+                if along > -noise {
+                    continue;
+                }
+                let na = (va[0] * va[0] + va[1] * va[1] + va[2] * va[2]).sqrt();
+                let nc = (vc[0] * vc[0] + vc[1] * vc[1] + vc[2] * vc[2]).sqrt();
+                let cos = (va[0] * vc[0] + va[1] * vc[1] + va[2] * vc[2]) / (na * nc).max(1e-6);
+                if cos >= cos_fold {
+                    self.crease[h] = true;
+                    break;
+                }
+            }
+        }
+        // Widen each crease by one grid cell (8-neighbours in the same cluster), so that the cut
+        // also closes where the valley bends round an object's corner.
+        if cfg.dilate {
+            self.dilated.clear();
+            self.dilated.extend_from_slice(&self.crease);
+            for h in 0..n {
+                if !self.crease[h] {
+                    continue;
+                }
+                let c0 = input.cell[h] as i64;
+                let (cx, cy) = (c0 % cols, c0 / cols);
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let q = at(&self.cell_point, cx + dx, cy + dy);
+                        if q != EMPTY && labels[q as usize] == labels[h] {
+                            self.dilated[q as usize] = true;
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut self.crease, &mut self.dilated);
+        }
+        self.crease_points = self.crease.iter().filter(|&&c| c).count();
+        if self.crease_points == 0 {
+            return k;
+        }
+
+        // 2. Segments of non-crease points.
+        let eps2 = input.epsilon_mm * input.epsilon_mm;
+        let close = |a: usize, b: usize| {
+            let (dx, dy, dz) = (x[a] - x[b], y[a] - y[b], z[a] - z[b]);
+            dx * dx + dy * dy + dz * dz <= eps2
+        };
+        // Grid neighbours of point h: the 8 adjacent cells and, across one empty cell, the cell
+        // beyond it.
+        const NEIGHBOURS: [(i64, i64); 8] = [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (-1, -1),
+            (1, -1),
+            (-1, 1),
+        ];
+        let occupied = input.occupied;
+        let neighbours = |cp: &[u32], h: usize, out: &mut [u32; 8]| {
+            let c0 = input.cell[h] as i64;
+            let (cx, cy) = (c0 % cols, c0 / cols);
+            for (j, (dx, dy)) in NEIGHBOURS.iter().enumerate() {
+                let (nx, ny) = (cx + dx, cy + dy);
+                let mut q = at(cp, nx, ny);
+                if q == EMPTY
+                    && nx >= 0
+                    && ny >= 0
+                    && nx < cols
+                    && ny < rows
+                    && !occupied[(ny * cols + nx) as usize]
+                {
+                    q = at(cp, nx + dx, ny + dy);
+                }
+                out[j] = q;
+            }
+        };
+        self.segment.clear();
+        self.segment.resize(n, UNASSIGNED);
+        self.seg_cluster.clear();
+        self.seg_size.clear();
+        let mut nb = [EMPTY; 8];
+        for h0 in 0..n {
+            if labels[h0] < 0 || self.crease[h0] || self.segment[h0] != UNASSIGNED {
+                continue;
+            }
+            let s = self.seg_cluster.len() as u32;
+            self.seg_cluster.push(labels[h0] as u32);
+            let mut size = 1u32;
+            self.segment[h0] = s;
+            self.queue.clear();
+            self.queue.push(h0 as u32);
+            while let Some(q) = self.queue.pop() {
+                let q = q as usize;
+                neighbours(&self.cell_point, q, &mut nb);
+                for &b in &nb {
+                    if b == EMPTY {
+                        continue;
+                    }
+                    let b = b as usize;
+                    if labels[b] == labels[q]
+                        && !self.crease[b]
+                        && self.segment[b] == UNASSIGNED
+                        && close(q, b)
+                    {
+                        self.segment[b] = s;
+                        size += 1;
+                        self.queue.push(b as u32);
+                    }
+                }
+            }
+            self.seg_size.push(size);
+        }
+        // 3. Clusters with at least two large segments split; the rest stay whole.
+        let min_seg = cfg.min_segment_points as u32;
+        let mut large_per_cluster = std::mem::take(&mut self.large_per_cluster);
+        large_per_cluster.clear();
+        large_per_cluster.resize(k, 0);
+        for (s, &c) in self.seg_cluster.iter().enumerate() {
+            if self.seg_size[s] >= min_seg {
+                large_per_cluster[c as usize] += 1;
+            }
+        }
+        if large_per_cluster.iter().all(|&m| m < 2) {
+            self.large_per_cluster = large_per_cluster;
+            return k;
+        }
+        // Points of split clusters not in a large segment: unassigned, to be grown into.
+        for h in 0..n {
+            let l = labels[h];
+            if l < 0 || large_per_cluster[l as usize] < 2 {
+                continue;
+            }
+            let s = self.segment[h];
+            if s == UNASSIGNED || self.seg_size[s as usize] < min_seg {
+                self.segment[h] = UNASSIGNED;
+            }
+        }
+        // Breadth first from every large segment at once.
+        self.queue.clear();
+        for h in 0..n {
+            let l = labels[h];
+            if l >= 0 && large_per_cluster[l as usize] >= 2 && self.segment[h] != UNASSIGNED {
+                self.queue.push(h as u32);
+            }
+        }
+        while !self.queue.is_empty() {
+            self.next.clear();
+            for qi in 0..self.queue.len() {
+                let q = self.queue[qi] as usize;
+                neighbours(&self.cell_point, q, &mut nb);
+                for &b in &nb {
+                    if b == EMPTY {
+                        continue;
+                    }
+                    let b = b as usize;
+                    if labels[b] == labels[q] && self.segment[b] == UNASSIGNED && close(q, b) {
+                        self.segment[b] = self.segment[q];
+                        self.next.push(b as u32);
+                    }
+                }
+            }
+            std::mem::swap(&mut self.queue, &mut self.next);
+        }
+        // Centroids of the large segments (for the unreached points and the merges).
+        let m = self.seg_cluster.len();
+        self.seg_sum.clear();
+        self.seg_sum.resize(m, [0.0; 3]);
+        self.seg_box.clear();
+        self.seg_box.resize(m, [u32::MAX, u32::MAX, 0, 0]);
+        let mut counts = std::mem::take(&mut self.counts);
+        counts.clear();
+        counts.resize(m, 0);
+        for h in 0..n {
+            let s = self.segment[h];
+            let l = labels[h];
+            if l < 0 || large_per_cluster[l as usize] < 2 || s == UNASSIGNED {
+                continue;
+            }
+            let s = s as usize;
+            let e = &mut self.seg_sum[s];
+            e[0] += f64::from(x[h]);
+            e[1] += f64::from(y[h]);
+            e[2] += f64::from(z[h]);
+            counts[s] += 1;
+            let c = input.cell[h];
+            let (cx, cy) = (c % input.cols, c / input.cols);
+            let b = &mut self.seg_box[s];
+            b[0] = b[0].min(cx);
+            b[1] = b[1].min(cy);
+            b[2] = b[2].max(cx);
+            b[3] = b[3].max(cy);
+        }
+        let centroid = |sum: &[[f64; 3]], s: usize| {
+            let c = f64::from(counts[s].max(1));
+            [sum[s][0] / c, sum[s][1] / c, sum[s][2] / c]
+        };
+        let nearest_segment = |sum: &[[f64; 3]], l: u32, p: [f64; 3], skip: usize| {
+            let mut best = (f64::INFINITY, UNASSIGNED);
+            for s in 0..m {
+                if s == skip || self.seg_cluster[s] != l || counts[s] == 0 {
+                    continue;
+                }
+                let c = centroid(sum, s);
+                let d = (c[0] - p[0]).powi(2) + (c[1] - p[1]).powi(2) + (c[2] - p[2]).powi(2);
+                if d < best.0 {
+                    best = (d, s as u32);
+                }
+            }
+            best.1
+        };
+        for h in 0..n {
+            let l = labels[h];
+            if l >= 0 && large_per_cluster[l as usize] >= 2 && self.segment[h] == UNASSIGNED {
+                let p = [f64::from(x[h]), f64::from(y[h]), f64::from(z[h])];
+                self.segment[h] = nearest_segment(&self.seg_sum, l as u32, p, usize::MAX);
+            }
+        }
+        // 4. Merges back. Touching pairs of segments (grid neighbours within ε).
+        self.touch.clear();
+        for h in 0..n {
+            let l = labels[h];
+            if l < 0 || large_per_cluster[l as usize] < 2 {
+                continue;
+            }
+            neighbours(&self.cell_point, h, &mut nb);
+            for &b in &nb {
+                if b == EMPTY {
+                    continue;
+                }
+                let b = b as usize;
+                let (sa, sb) = (self.segment[h], self.segment[b]);
+                if labels[b] == l && sa != sb && close(h, b) {
+                    self.touch.push((sa.min(sb), sa.max(sb)));
+                }
+            }
+        }
+        self.touch.sort_unstable();
+        self.touch.dedup();
+        // Median heights above the plane.
+        let pl = input.plane;
+        let nrm = [
+            pl.normal[0] as f32,
+            pl.normal[1] as f32,
+            pl.normal[2] as f32,
+        ];
+        let d_mm = pl.d_mm as f32;
+        self.seg_height.clear();
+        self.seg_height.resize(m, 0.0);
+        for s in 0..m {
+            if counts[s] == 0 {
+                continue;
+            }
+            self.heights.clear();
+            for h in 0..n {
+                if self.segment[h] == s as u32 && labels[h] >= 0 {
+                    self.heights
+                        .push(nrm[0] * x[h] + nrm[1] * y[h] + nrm[2] * z[h] + d_mm);
+                }
+            }
+            if self.heights.is_empty() {
+                continue;
+            }
+            let mid = self.heights.len() / 2;
+            let (_, med, _) = self
+                .heights
+                .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+            self.seg_height[s] = *med;
+        }
+        self.parent.clear();
+        self.parent.extend(0..m as u32);
+        fn find(p: &mut [u32], mut a: u32) -> u32 {
+            while p[a as usize] != a {
+                p[a as usize] = p[p[a as usize] as usize];
+                a = p[a as usize];
+            }
+            a
+        }
+        let inside = |inner: &[u32; 4], outer: &[u32; 4]| {
+            inner[0] >= outer[0]
+                && inner[1] >= outer[1]
+                && inner[2] <= outer[2]
+                && inner[3] <= outer[3]
+        };
+        for &(a, b) in &self.touch {
+            let (a, b) = (a as usize, b as usize);
+            let cavity = (inside(&self.seg_box[a], &self.seg_box[b])
+                && self.seg_height[a] < self.seg_height[b])
+                || (inside(&self.seg_box[b], &self.seg_box[a])
+                    && self.seg_height[b] < self.seg_height[a]);
+            if cavity {
+                let (ra, rb) = (
+                    find(&mut self.parent, a as u32),
+                    find(&mut self.parent, b as u32),
+                );
+                if ra != rb {
+                    self.parent[ra.max(rb) as usize] = ra.min(rb);
+                }
+            }
+        }
+        // Segments touching no other segment rejoin the nearest one.
+        for s in 0..m {
+            let l = self.seg_cluster[s];
+            if counts[s] == 0 || large_per_cluster[l as usize] < 2 {
+                continue;
+            }
+            let touches = self
+                .touch
+                .iter()
+                .any(|&(a, b)| a as usize == s || b as usize == s);
+            if !touches {
+                let t = nearest_segment(&self.seg_sum, l, centroid(&self.seg_sum, s), s);
+                if t != UNASSIGNED {
+                    let (ra, rb) = (find(&mut self.parent, s as u32), find(&mut self.parent, t));
+                    if ra != rb {
+                        self.parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
+                }
+            }
+        }
+        // Relabel: unsplit clusters keep one id, split ones one per merged segment; ids in order
+        // of the lowest point index.
+        self.seg_final.clear();
+        self.seg_final.resize(m + k, UNASSIGNED);
+        let mut next_id = 0u32;
+        let mut per_cluster_count = std::mem::take(&mut self.per_cluster_count);
+        per_cluster_count.clear();
+        per_cluster_count.resize(k, 0);
+        for h in 0..n {
+            let l = labels[h];
+            if l < 0 {
+                continue;
+            }
+            let key = if large_per_cluster[l as usize] >= 2 {
+                find(&mut self.parent, self.segment[h]) as usize
+            } else {
+                m + l as usize
+            };
+            if self.seg_final[key] == UNASSIGNED {
+                self.seg_final[key] = next_id;
+                next_id += 1;
+                per_cluster_count[l as usize] += 1;
+            }
+            self.labels[h] = self.seg_final[key] as i32;
+        }
+        self.clusters_split = per_cluster_count.iter().filter(|&&c| c > 1).count();
+        self.large_per_cluster = large_per_cluster;
+        self.counts = counts;
+        self.per_cluster_count = per_cluster_count;
+        next_id as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::DetectConfig;
+    use crate::pipeline::{Detector, NoClock};
+    use crate::scene::Detection;
+    use crate::support::tests::{Block, TableScene};
+
+    /// A camera 450 mm above the table, pitched 40° down, looking at `blocks` (world mm, x right,
+    /// y away, z up from the table top).
+    fn scene(blocks: Vec<Block>) -> TableScene {
+        TableScene {
+            height_mm: 450.0,
+            pitch_deg: 40.0,
+            roll_deg: 0.0,
+            table_half_x_mm: 600.0,
+            table_y_mm: [0.0, 1200.0],
+            floor_mm: 740.0,
+            wall_x_mm: None,
+            blocks,
+            width: 640,
+            height: 480,
+            f_px: 600.0,
+        }
+    }
+
+    fn block(lo: [f64; 3], hi: [f64; 3]) -> Block {
+        Block { lo, hi }
+    }
+
+    /// Detection of the scene, with a deterministic ±`noise_mm` added to every valid depth.
+    fn detect(s: &TableScene, separation: bool, noise_mm: u16) -> Detection {
+        detect_with(s, separation, false, noise_mm)
+    }
+
+    fn detect_with(s: &TableScene, separation: bool, dilate: bool, noise_mm: u16) -> Detection {
+        let (mut depth, intr) = s.render();
+        let mut state = 0x2545_f491_u32;
+        for d in depth.data.iter_mut().filter(|d| **d > 0) {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            let r = (state % (2 * u32::from(noise_mm) + 1)) as i32 - i32::from(noise_mm);
+            *d = (i32::from(*d) + r).max(1) as u16;
+        }
+        let mut cfg = DetectConfig::default();
+        cfg.separation.enabled = separation;
+        cfg.separation.dilate = dilate;
+        let mut det = Detector::new(cfg).unwrap();
+        det.detect(&depth, &intr, &mut NoClock).unwrap()
+    }
+
+    /// The clusters of at least 30 points.
+    fn objects(d: &Detection) -> usize {
+        d.clusters.iter().filter(|c| c.points >= 30).count()
+    }
+
+    #[test]
+    fn a_box_standing_on_a_box_is_two_objects() {
+        let s = scene(vec![
+            block([-80.0, 520.0, 0.0], [80.0, 640.0, 60.0]),
+            block([-30.0, 550.0, 60.0], [30.0, 610.0, 170.0]),
+        ]);
+        assert_eq!(
+            objects(&detect(&s, false, 0)),
+            1,
+            "DBSCAN alone merges the stack"
+        );
+        for noise in [0, 2] {
+            let d = detect(&s, true, noise);
+            assert_eq!(objects(&d), 2, "noise ±{noise} mm: {:?}", d.clusters);
+        }
+    }
+
+    #[test]
+    fn a_low_box_against_a_tall_one_is_two_objects_with_dilation() {
+        // The low box's top meets the tall one's front in a valley. The tall box is wider: round
+        // the low one's corners the valley is seen edge-on and the cut leaks there unless the
+        // creases are widened (`separation.dilate`). (Touching faces in one plane cannot be
+        // told apart by shape.)
+        let s = scene(vec![
+            block([-60.0, 600.0, 0.0], [60.0, 680.0, 160.0]),
+            block([-50.0, 520.0, 0.0], [50.0, 600.0, 70.0]),
+        ]);
+        assert_eq!(objects(&detect(&s, false, 0)), 1);
+        let d = detect_with(&s, true, true, 2);
+        assert_eq!(objects(&d), 2, "{:?}", d.clusters);
+    }
+
+    #[test]
+    fn a_single_box_is_never_split() {
+        for (lo, hi) in [
+            ([-60.0, 450.0, 0.0], [60.0, 570.0, 120.0]),
+            ([-20.0, 330.0, 0.0], [20.0, 370.0, 60.0]),
+            ([-150.0, 500.0, 0.0], [150.0, 600.0, 40.0]),
+        ] {
+            for noise in [0, 3] {
+                let d = detect(&scene(vec![block(lo, hi)]), true, noise);
+                assert_eq!(
+                    objects(&d),
+                    1,
+                    "box {lo:?}–{hi:?}, noise {noise}: {:?}",
+                    d.clusters
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_open_box_keeps_its_inside() {
+        // A tray: floor slab and four walls; its inside is concave all round.
+        let (x0, x1, y0, y1, t, h) = (-90.0, 90.0, 500.0, 680.0, 10.0, 90.0);
+        let s = scene(vec![
+            block([x0, y0, 0.0], [x1, y1, 40.0]),
+            block([x0, y0, 0.0], [x0 + t, y1, h]),
+            block([x1 - t, y0, 0.0], [x1, y1, h]),
+            block([x0, y0, 0.0], [x1, y0 + t, h]),
+            block([x0, y1 - t, 0.0], [x1, y1, h]),
+        ]);
+        let off = objects(&detect(&s, false, 1));
+        let d = detect(&s, true, 1);
+        assert_eq!(objects(&d), off, "{:?}", d.clusters);
+    }
+
+    #[test]
+    fn off_keeps_the_clusters_of_dbscan() {
+        let s = scene(vec![
+            block([-80.0, 520.0, 0.0], [80.0, 640.0, 60.0]),
+            block([-30.0, 550.0, 60.0], [30.0, 610.0, 170.0]),
+        ]);
+        let paper: Vec<String> = DetectConfig::preset_overrides("paper")
+            .unwrap()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let cfg = DetectConfig::from_toml_with_overrides("", &paper).unwrap();
+        assert!(!cfg.separation.enabled);
+        let (depth, intr) = s.render();
+        let mut det = Detector::new(cfg).unwrap();
+        let d = det.detect(&depth, &intr, &mut NoClock).unwrap();
+        assert_eq!(objects(&d), 1);
+    }
+}

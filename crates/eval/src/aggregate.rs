@@ -46,7 +46,7 @@ pub struct FrameRecord {
     pub objects: Vec<ObjectMeta>,
     /// The detector's status.
     pub status: Status,
-    /// The detector's stage times.
+    /// The detector's stage times (a NaN total: not measured).
     pub timing_ms: StageTimes,
     /// The score.
     pub score: FrameScore,
@@ -183,7 +183,8 @@ pub struct Summary {
     pub mean_clusters: Option<f64>,
 }
 
-/// Detector wall time over the frames, ms.
+/// Detector wall time over the frames, ms (frames whose time was not measured — a NaN total —
+/// left out).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// Mean of the total.
@@ -277,6 +278,7 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
     let mut plane = Vec::new();
     let mut totals = Vec::new();
     let mut stage_sum = StageTimes::default();
+    let mut timed = 0usize;
     let (mut with_target, mut correct, mut spurious) = (0, 0, 0);
     let (mut evaluated, mut recalled, mut over, mut merged, mut under, mut bg, mut clusters) =
         (0, 0, 0, 0, 0, 0, 0);
@@ -337,14 +339,18 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
         bg += s.background_clusters;
         clusters += s.clusters;
         let t = &r.timing_ms;
-        totals.push(t.total);
-        stage_sum.cloud += t.cloud;
-        stage_sum.density += t.density;
-        stage_sum.prosac += t.prosac;
-        stage_sum.residual += t.residual;
-        stage_sum.dbscan += t.dbscan;
-        stage_sum.scene += t.scene;
-        stage_sum.total += t.total;
+        // A NaN total is a frame whose time was not measured (predicted labels without times).
+        if !t.total.is_nan() {
+            timed += 1;
+            totals.push(t.total);
+            stage_sum.cloud += t.cloud;
+            stage_sum.density += t.density;
+            stage_sum.prosac += t.prosac;
+            stage_sum.residual += t.residual;
+            stage_sum.dbscan += t.dbscan;
+            stage_sum.scene += t.scene;
+            stage_sum.total += t.total;
+        }
         let target_on_index = s.target.cluster.and_then(|k| {
             s.objects
                 .iter()
@@ -391,8 +397,7 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
         });
     }
     let n = records.len();
-    let nf = n.max(1) as f64;
-    let div = |x: f64| if n == 0 { 0.0 } else { x / nf };
+    let div = |x: f64| if timed == 0 { 0.0 } else { x / timed as f64 };
     AccuracyReport {
         summary: Summary {
             frames: n,

@@ -14,8 +14,9 @@
 //! | [`rsr`] | keyframes and eq. 16 | no |
 //! | [`grasp`] | closed-loop grasp scoring: sequences through the run loop | reads sets |
 //! | [`evaluate`] | runs the detector over loaded frames and scores them | no |
+//! | [`predicted`] | scores a label folder made by another method (e.g. PCL LCCP) with the same metrics | no |
 //! | [`report`] | readable tables | no |
-//! | [`loader`] | depth, label and ground-truth files of a set | yes |
+//! | [`loader`] | depth, label and ground-truth files of a set; predicted label folders | yes |
 //!
 //! The definitions of every figure are in the documentation of [`score`] and [`rsr`].
 #![deny(missing_docs)]
@@ -26,6 +27,7 @@ pub mod error;
 pub mod evaluate;
 pub mod grasp;
 pub mod loader;
+pub mod predicted;
 pub mod report;
 pub mod rsr;
 pub mod score;
@@ -36,5 +38,6 @@ pub use convention::{LabelConvention, TruthImage};
 pub use error::EvalError;
 pub use evaluate::{evaluate_accuracy, evaluate_rsr};
 pub use loader::{LabelledFrame, LabelsOption, LoadOptions, SequenceFrames};
+pub use predicted::{evaluate_predicted, PredictedFrame};
 pub use rsr::{keyframe_indices, RsrReport, KEYFRAME_SPAN, KEYFRAME_STEP};
 pub use score::{score_frame, FrameScore, ScoreConfig, TargetOutcome};

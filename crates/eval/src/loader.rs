@@ -692,6 +692,124 @@ pub fn load_sequence(
     })
 }
 
+/// The timing file a predicted-label folder may hold: CSV with a header naming at least the
+/// columns `frame` (the depth frame's file name) and `total_ms` (the method's wall time).
+pub const PREDICTED_TIMING_FILE: &str = "timing.csv";
+
+/// Reads the predictions of a folder for `frames` (`--predicted-labels DIR`): for each frame
+/// `NAME_depth.EXT` (or `NAME.EXT`) the label image `DIR/NAME_label.png` (8- or 16-bit; values as
+/// in [`crate::predicted`]) and, when `DIR/timing.csv` exists ([`PREDICTED_TIMING_FILE`]), the
+/// frame's `total_ms`. A missing label image is an error naming it.
+pub fn load_predictions(
+    dir: &Path,
+    frames: &[LabelledFrame],
+) -> Result<Vec<crate::predicted::PredictedFrame>, EvalError> {
+    if !dir.is_dir() {
+        return Err(EvalError::Set {
+            path: dir.to_path_buf(),
+            message: "not a directory of predicted label images".into(),
+        });
+    }
+    let timing_path = dir.join(PREDICTED_TIMING_FILE);
+    let times = if timing_path.is_file() {
+        let text = std::fs::read_to_string(&timing_path).map_err(|source| {
+            EvalError::Io(exograsp_io::IoError::Read {
+                path: timing_path.clone(),
+                source,
+            })
+        })?;
+        parse_timing_csv(&timing_path, &text)?
+    } else {
+        std::collections::BTreeMap::new()
+    };
+    frames
+        .iter()
+        .map(|f| {
+            let path = label_path_for(&dir.join(&f.name));
+            if !path.is_file() {
+                return Err(EvalError::Set {
+                    path: dir.to_path_buf(),
+                    message: format!(
+                        "no predicted label image for frame {}: expected {}",
+                        f.name,
+                        path.display()
+                    ),
+                });
+            }
+            let img = exograsp_io::read_label_png(&path)?;
+            Ok(crate::predicted::PredictedFrame {
+                file: path.display().to_string(),
+                width: img.width,
+                height: img.height,
+                labels: img.labels,
+                total_ms: times.get(&f.name).copied(),
+            })
+        })
+        .collect()
+}
+
+/// Parses a [`PREDICTED_TIMING_FILE`]: frame name → `total_ms`.
+pub fn parse_timing_csv(
+    path: &Path,
+    text: &str,
+) -> Result<std::collections::BTreeMap<String, f64>, EvalError> {
+    let err = |line: usize, message: String| EvalError::Set {
+        path: path.to_path_buf(),
+        message: format!("line {line}: {message}"),
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Err(err(
+            1,
+            "empty; expected a header with `frame` and `total_ms`".into(),
+        ));
+    };
+    let columns: Vec<&str> = header.split(',').map(str::trim).collect();
+    let col = |name: &str| {
+        columns.iter().position(|c| *c == name).ok_or_else(|| {
+            err(
+                1,
+                format!(
+                    "no `{name}` column in the header (columns: {})",
+                    columns.join(", ")
+                ),
+            )
+        })
+    };
+    let (frame_col, ms_col) = (col("frame")?, col("total_ms")?);
+    let mut out = std::collections::BTreeMap::new();
+    for (i, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let get = |c: usize| {
+            fields.get(c).copied().ok_or_else(|| {
+                err(
+                    i + 1,
+                    format!("{} fields, expected {}", fields.len(), columns.len()),
+                )
+            })
+        };
+        let frame = get(frame_col)?;
+        let ms_text = get(ms_col)?;
+        let ms: f64 = ms_text
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| {
+                err(
+                    i + 1,
+                    format!("total_ms `{ms_text}`: expected a time in ms (>= 0)"),
+                )
+            })?;
+        if out.insert(frame.to_string(), ms).is_some() {
+            return Err(err(i + 1, format!("frame {frame} listed twice")));
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -752,5 +870,38 @@ mod tests {
             .parse::<LabelsOption>()
             .unwrap_err()
             .contains("expected sim, mosd or auto"));
+    }
+
+    #[test]
+    fn parses_timing_csv_and_names_bad_lines() {
+        let p = Path::new("pred/timing.csv");
+        let t = parse_timing_csv(
+            p,
+            "frame,points,total_ms\na_depth.png,10,12.5\n\nb_depth.png,3,0\n",
+        )
+        .unwrap();
+        assert_eq!(t.len(), 2);
+        assert_eq!(t["a_depth.png"], 12.5);
+        assert_eq!(t["b_depth.png"], 0.0);
+        let e = parse_timing_csv(p, "frame,ms\na,1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("pred/timing.csv: line 1: no `total_ms` column"),
+            "{e}"
+        );
+        let e = parse_timing_csv(p, "frame,total_ms\na,1\nb,-3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3: total_ms `-3`"), "{e}");
+        let e = parse_timing_csv(p, "frame,total_ms\na\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2: 1 fields, expected 2"), "{e}");
+        let e = parse_timing_csv(p, "frame,total_ms\na,1\na,2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3: frame a listed twice"), "{e}");
+        assert!(parse_timing_csv(p, "").is_err());
     }
 }

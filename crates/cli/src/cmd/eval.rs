@@ -142,6 +142,17 @@ pub struct AccuracyArgs {
     /// Directories of labelled frames (NAME_depth.png + NAME_label.png [+ NAME_gt.json]).
     #[arg(value_name = "DIR", required = true)]
     pub dirs: Vec<PathBuf>,
+    /// Score the label images of another method instead of running the detector (repeatable:
+    /// one folder per DIR, in order). Each frame NAME_depth.png of a DIR needs
+    /// PRED_DIR/NAME_label.png in its pixel grid: 0 none, 1 table plane, 2 background,
+    /// 10+k segment k. The segments are the clusters; the target is the segment the detector's
+    /// rule picks (eq. 14 on the centroids of its back-projected pixels, among segments of at
+    /// least --min-target-px pixels; target.rule and the default threshold follow --preset /
+    /// --config / --set); the plane is the label-1 pixels. An optional PRED_DIR/timing.csv
+    /// (columns `frame`, `total_ms`) gives the times. Written by scripts/peers/lccp (PCL
+    /// supervoxels + LCCP).
+    #[arg(long = "predicted-labels", value_name = "PRED_DIR")]
+    pub predicted_labels: Vec<PathBuf>,
 }
 
 /// `exograsp eval rsr`.
@@ -368,6 +379,9 @@ fn emit_to(
 }
 
 fn accuracy(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
+    if !a.predicted_labels.is_empty() {
+        return accuracy_predicted(a);
+    }
     let c = &a.common;
     check_json_target(c)?;
     let settings = settings(c)?;
@@ -435,6 +449,74 @@ fn accuracy(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
             })
             .collect::<Vec<_>>(),
     );
+    emit(c, &report, &table)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `eval accuracy --predicted-labels`: another method's label folders scored like the detector.
+fn accuracy_predicted(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
+    let c = &a.common;
+    check_json_target(c)?;
+    anyhow::ensure!(
+        a.predicted_labels.len() == a.dirs.len(),
+        "--predicted-labels: {} folder(s) for {} set(s); give one per DIR, in the same order",
+        a.predicted_labels.len(),
+        a.dirs.len()
+    );
+    anyhow::ensure!(
+        c.sweep.is_empty(),
+        "--sweep: not with --predicted-labels (the labels do not depend on detector parameters)"
+    );
+    // The detector configuration sets the target rule and the candidate threshold only.
+    let (cfg, _) = detector(c, &c.set)?;
+    let score = score_config(c)?;
+    let opts = load_options(c)?;
+    let label = if c.set.is_empty() {
+        "defaults".to_string()
+    } else {
+        c.set.join(" ")
+    };
+    let mut table = String::new();
+    let mut reports = Vec::new();
+    for (dir, pred) in a.dirs.iter().zip(&a.predicted_labels) {
+        let (conv, frames) = load_set(dir, &opts)?;
+        let predictions = exograsp_eval::loader::load_predictions(pred, &frames)?;
+        let r = exograsp_eval::evaluate_predicted(&frames, &predictions, &cfg, &score)?;
+        let timing = exograsp_eval::loader::PREDICTED_TIMING_FILE;
+        table.push_str(&format!(
+            "== {} ({} frames, labels {}, predicted labels {}; {})\n",
+            dir.display(),
+            r.summary.frames,
+            conv.name(),
+            pred.display(),
+            if pred.join(timing).is_file() {
+                format!("times from its {timing}")
+            } else {
+                format!("no {timing}: times not measured")
+            }
+        ));
+        table.push_str(&accuracy_table(&r, c.max_failures));
+        table.push('\n');
+        reports.push((dir.display().to_string(), conv.name(), r));
+    }
+    let overrides = c.set.clone();
+    let mut report = exograsp_eval::report::accuracy_json(
+        &score,
+        &[exograsp_eval::report::AccuracyRun {
+            settings: &label,
+            overrides: &overrides,
+            config: &cfg,
+            sets: reports
+                .iter()
+                .map(|(dir, conv, r)| (dir.clone(), *conv, r))
+                .collect(),
+        }],
+    );
+    report["predicted_labels"] = json!(a
+        .predicted_labels
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>());
     emit(c, &report, &table)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -103,11 +103,12 @@ fn main() {
             let (c, k) = det.plane_candidates();
             for (i, c) in c.iter().enumerate() {
                 println!(
-                    "  {} n={:?} d={:.0} inl={} up={:.2} stand={} rise={:.0} cen={:?}",
+                    "  {} n={:?} d={:.0} inl={} it={} up={:.2} stand={} rise={:.0} cen={:?}",
                     if i == k { "*" } else { " " },
                     c.fit.plane.normal.map(|v| (v * 1000.0).round() / 1000.0),
                     c.fit.plane.d_mm,
                     c.fit.inliers,
+                    c.fit.iterations,
                     c.up_cos,
                     c.standing,
                     c.rise_mm,

@@ -147,7 +147,7 @@ fn wrong_input_gives_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("x");
     let out = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 10] = [
         (
             &["sim", "scenes", "--out", out, "--objects", "apple,tomato"],
             "unknown object \"tomato\"",
@@ -173,6 +173,29 @@ fn wrong_input_gives_clear_errors() {
                 "2",
             ],
             "min_objects",
+        ),
+        (
+            &["sim", "scenes", "--out", out, "--layout", "pile"],
+            "expected one of random, contact, stack, wall, mixed",
+        ),
+        (
+            &[
+                "sim", "scenes", "--out", out, "--layout", "contact", "--stacks", "1",
+            ],
+            "--stacks: invalid stacks: expected 0 unless the layout is stack or mixed",
+        ),
+        (
+            &[
+                "sim",
+                "scenes",
+                "--out",
+                out,
+                "--layout",
+                "mixed",
+                "--max-objects",
+                "4",
+            ],
+            "--max-objects: invalid max_objects",
         ),
         (
             &["sim", "approach", "--out", out, "--object", "spoon"],

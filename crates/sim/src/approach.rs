@@ -359,6 +359,8 @@ pub fn approach_sequence(
         table,
         wall_x_m,
         objects,
+        contacts: Vec::new(),
+        wall_contacts: Vec::new(),
     };
     let centre = scene.objects[approached_index].centre_m();
 

@@ -7,6 +7,7 @@
 //! |---|---|
 //! | the 15 objects, sizes, grasp types | [`catalogue`] |
 //! | table, floor, wall, placement, camera pose | [`scene`] |
+//! | objects in contact, stacked, against the wall | [`layout`], [`contact`] (GJK distances) |
 //! | closed-form ray casting | [`geometry`], [`render`] |
 //! | RealSense D415-like sensor model | [`sensor`] |
 //! | ground truth, target by eq. 14 | [`truth`] |
@@ -21,8 +22,10 @@
 
 pub mod approach;
 pub mod catalogue;
+pub mod contact;
 pub mod error;
 pub mod geometry;
+pub mod layout;
 pub mod output;
 pub mod protocol;
 pub mod render;
@@ -37,6 +40,7 @@ use exograsp_core::{DepthImage, Intrinsics};
 pub use approach::{approach_sequence, ApproachConfig, ApproachSequence};
 pub use catalogue::{object_by_name, object_set, Category, GraspType, ObjectSpec, CATALOGUE};
 pub use error::SimError;
+pub use layout::{ContactKind, Layout, LayoutConfig};
 pub use protocol::{parse_count_range, Phase, Protocol, ProtocolConfig};
 pub use scene::{generate_scene, Scene, SceneConfig};
 pub use sensor::{d415_intrinsics, SensorModel};

@@ -7,6 +7,7 @@ use serde::Serialize;
 use crate::catalogue::{ObjectSpec, CATALOGUE};
 use crate::error::{invalid, SimError};
 use crate::geometry::{add, InfinitePlane, Pose, Rot3, Shape, Solid, Vec3};
+use crate::layout::{arrange, LayoutConfig, ObjectContact, WallContact};
 
 /// Label of a pixel that sees nothing or has no depth.
 pub const LABEL_NONE: u16 = 0;
@@ -70,6 +71,12 @@ pub struct Scene {
     pub wall_x_m: Option<f64>,
     /// The objects; object k gets label `LABEL_OBJECT0 + k`.
     pub objects: Vec<PlacedObject>,
+    /// Pairs of objects side by side or stacked ([`crate::layout`]; empty for `random`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ObjectContact>,
+    /// Objects standing against the wall ([`crate::layout`]; empty for `random`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall_contacts: Vec<WallContact>,
 }
 
 impl Scene {
@@ -232,7 +239,8 @@ pub struct SceneConfig {
     pub table_y_m: Range,
     /// Table height, m. Default 0.70–0.78.
     pub table_height_m: Range,
-    /// Add a wall behind the table (at +x, 0.2–0.6 m beyond its far edge). Default off.
+    /// Add a wall behind the table (at +x, 0.2–0.6 m beyond its far edge). Default off. The
+    /// `wall` and `mixed` layouts put theirs at the table's far edge instead.
     pub wall: bool,
     /// Objects are kept this far from each other (footprint circles) and from the table edge, m.
     /// Default 0.02.
@@ -244,6 +252,10 @@ pub struct SceneConfig {
     pub spread_m: f64,
     /// Camera pose distribution.
     pub camera: CameraConfig,
+    /// How the objects are arranged ([`crate::layout`]). Default `random`: independent
+    /// placement (not written to manifests, which stay as they were).
+    #[serde(skip_serializing_if = "LayoutConfig::is_random")]
+    pub layout: LayoutConfig,
 }
 
 impl Default for SceneConfig {
@@ -260,6 +272,7 @@ impl Default for SceneConfig {
             lying_probability: 0.25,
             spread_m: 0.35,
             camera: CameraConfig::default(),
+            layout: LayoutConfig::default(),
         }
     }
 }
@@ -315,6 +328,20 @@ impl SceneConfig {
                 c.look_jitter_m,
             ));
         }
+        self.layout.validate(&self.pool)?;
+        let needed = self.layout.objects_needed();
+        if needed > self.max_objects.min(self.pool.len()) {
+            return Err(invalid(
+                "max_objects",
+                "at least the objects the layout needs (2 per contact pair and per stack, 1 per \
+                 wall object), from an object set that holds as many",
+                format!(
+                    "{} with {} objects in the set (the layout needs {needed})",
+                    self.max_objects,
+                    self.pool.len()
+                ),
+            ));
+        }
         Ok(())
     }
 }
@@ -327,9 +354,13 @@ fn draw_table(config: &SceneConfig, rng: &mut Rng) -> (Table, Option<f64>) {
         height_m: config.table_height_m.sample(rng),
         thickness_m: 0.03,
     };
-    let wall = config
-        .wall
-        .then(|| table.size_xy_m[0] / 2.0 + 0.2 + 0.4 * rng.unit_f64());
+    let wall = if config.layout.wall_at_table_edge() {
+        Some(table.centre_xy_m[0] + table.size_xy_m[0] / 2.0)
+    } else {
+        config
+            .wall
+            .then(|| table.size_xy_m[0] / 2.0 + 0.2 + 0.4 * rng.unit_f64())
+    };
     (table, wall)
 }
 
@@ -431,6 +462,18 @@ pub fn inside_any(solids: &[Solid], p_m: Vec3, margin_m: f64) -> bool {
 pub fn generate_scene(config: &SceneConfig, rng: &mut Rng) -> Result<(Scene, Pose), SimError> {
     config.validate()?;
     let (table, wall_x_m) = draw_table(config, rng);
+    if !config.layout.is_random() {
+        let a = arrange(&table, wall_x_m, config, rng)?;
+        let scene = Scene {
+            table,
+            wall_x_m,
+            objects: a.objects,
+            contacts: a.contacts,
+            wall_contacts: a.wall_contacts,
+        };
+        let pose = draw_camera_in_front(&scene, &config.camera, true, rng)?;
+        return Ok((scene, pose));
+    }
     let max = config.max_objects.min(config.pool.len());
     let n = config.min_objects + rng.below(max - config.min_objects + 1);
     let chosen = pick_objects(&config.pool, n, rng);
@@ -439,6 +482,8 @@ pub fn generate_scene(config: &SceneConfig, rng: &mut Rng) -> Result<(Scene, Pos
         table,
         wall_x_m,
         objects,
+        contacts: Vec::new(),
+        wall_contacts: Vec::new(),
     };
     let pose = draw_camera(&scene, &config.camera, rng)?;
     Ok((scene, pose))
@@ -446,6 +491,21 @@ pub fn generate_scene(config: &SceneConfig, rng: &mut Rng) -> Result<(Scene, Pos
 
 /// Draws a camera pose looking at a random object of the scene (or the table centre).
 pub fn draw_camera(scene: &Scene, camera: &CameraConfig, rng: &mut Rng) -> Result<Pose, SimError> {
+    draw_camera_in_front(scene, camera, false, rng)
+}
+
+/// Least distance of the camera in front of the wall (`in_front_of_wall`), m.
+pub const CAMERA_WALL_CLEARANCE_M: f64 = 0.05;
+
+/// [`draw_camera`]; with `in_front_of_wall` (the layouts other than `random`), poses whose
+/// centre is not at least [`CAMERA_WALL_CLEARANCE_M`] in front of the wall are drawn again (the
+/// wall is one-sided: from behind it the camera would see through it).
+fn draw_camera_in_front(
+    scene: &Scene,
+    camera: &CameraConfig,
+    in_front_of_wall: bool,
+    rng: &mut Rng,
+) -> Result<Pose, SimError> {
     let solids = scene.solids();
     for _ in 0..PLACEMENT_ATTEMPTS {
         let base = if scene.objects.is_empty() {
@@ -475,7 +535,11 @@ pub fn draw_camera(scene: &Scene, camera: &CameraConfig, rng: &mut Rng) -> Resul
                 .copied()
                 .filter(|s| s.label >= LABEL_OBJECT0)
                 .collect();
-            if !inside_any(&objects, pose.translation_m, 0.05) {
+            let behind_wall = in_front_of_wall
+                && scene
+                    .wall_x_m
+                    .is_some_and(|x| pose.translation_m[0] > x - CAMERA_WALL_CLEARANCE_M);
+            if !behind_wall && !inside_any(&objects, pose.translation_m, 0.05) {
                 return Ok(pose);
             }
         }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catalogue::{Category, GraspType};
 use crate::geometry::{dot, Pose, Vec3};
+use crate::layout::ContactKind;
 use crate::protocol::{Phase, Protocol};
 use crate::render::IdealFrame;
 use crate::scene::{Scene, LABEL_OBJECT0};
@@ -138,6 +139,35 @@ pub struct SequenceTruth {
     pub hand_occlusion: f64,
 }
 
+/// Two objects of the scene in contact ([`crate::layout`]): side by side or stacked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactTruth {
+    /// `contact` (side by side) or `stack` (`objects[1]` rests on `objects[0]`'s top face).
+    pub kind: ContactKind,
+    /// Object indices k (a stack: lower, upper).
+    pub objects: [usize; 2],
+    /// Their labels (10 + k).
+    pub labels: [u16; 2],
+    /// Their catalogue names.
+    pub names: [String; 2],
+    /// Distance between their surfaces on the placed geometry, mm (a stack: 0, the upper's base
+    /// on the lower's top face).
+    pub gap_mm: f64,
+}
+
+/// An object standing against the wall ([`crate::layout`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WallContactTruth {
+    /// Object index k.
+    pub object: usize,
+    /// Its label (10 + k).
+    pub label: u16,
+    /// Its catalogue name.
+    pub name: String,
+    /// Distance from its farthest point to the wall, mm.
+    pub gap_mm: f64,
+}
+
 fn default_phase() -> Phase {
     Phase::Approach
 }
@@ -170,6 +200,13 @@ pub struct GroundTruth {
     pub target_optical_axis: Option<TargetTruth>,
     /// Approach-sequence data (None for single scenes).
     pub sequence: Option<SequenceTruth>,
+    /// Pairs of objects side by side or stacked (layouts `contact`, `stack`, `mixed`; absent
+    /// when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ContactTruth>,
+    /// Objects standing against the wall (layouts `wall`, `mixed`; absent when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wall_contacts: Vec<WallContactTruth>,
 }
 
 fn to_camera_mm(camera_from_world: &Pose, p_world_m: Vec3) -> Vec3 {
@@ -279,6 +316,33 @@ pub fn ground_truth(
     let target = target_of(&objects, |c| dot(c, c));
     let target_optical_axis = target_of(&objects, |c| c[0].hypot(c[1]));
     let position = world_from_camera.translation_m;
+    let name = |k: usize| {
+        scene
+            .objects
+            .get(k)
+            .map_or_else(String::new, |o| o.spec.name.to_string())
+    };
+    let contacts = scene
+        .contacts
+        .iter()
+        .map(|c| ContactTruth {
+            kind: c.kind,
+            objects: c.objects,
+            labels: c.objects.map(crate::scene::object_label),
+            names: c.objects.map(name),
+            gap_mm: c.gap_m * 1000.0,
+        })
+        .collect();
+    let wall_contacts = scene
+        .wall_contacts
+        .iter()
+        .map(|w| WallContactTruth {
+            object: w.object,
+            label: crate::scene::object_label(w.object),
+            name: name(w.object),
+            gap_mm: w.gap_m * 1000.0,
+        })
+        .collect();
     GroundTruth {
         frame,
         seed,
@@ -296,6 +360,8 @@ pub fn ground_truth(
         target,
         target_optical_axis,
         sequence: None,
+        contacts,
+        wall_contacts,
     }
 }
 

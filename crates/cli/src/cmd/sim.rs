@@ -8,8 +8,8 @@ use anyhow::Context;
 use exograsp_sim::catalogue::{object_by_name, object_set, parse_object_list};
 use exograsp_sim::scene::Range;
 use exograsp_sim::{
-    d415_intrinsics, output, ApproachConfig, ApproachSpec, ObjectSpec, Protocol, ProtocolConfig,
-    SceneConfig, ScenesSpec, SensorModel, SimError,
+    d415_intrinsics, output, ApproachConfig, ApproachSpec, Layout, LayoutConfig, ObjectSpec,
+    Protocol, ProtocolConfig, SceneConfig, ScenesSpec, SensorModel, SimError,
 };
 
 /// Subcommands.
@@ -17,7 +17,9 @@ use exograsp_sim::{
 pub enum Command {
     /// Single seeded tabletop scenes: NAME_depth.png (u16 mm), NAME_label.png (0 none, 1 table,
     /// 2 floor/background, 10+k object k), NAME_gt.json, plus intrinsics.json and manifest.json.
-    Scenes(ScenesArgs),
+    /// `--layout contact|stack|wall|mixed` puts objects in contact, stacked or against a wall
+    /// (NAME_gt.json then lists them under `contacts` and `wall_contacts`).
+    Scenes(Box<ScenesArgs>),
     /// Approach sequences: a wrist camera moving toward one object with hand tremor, one
     /// directory per sequence — the RSR approach (default), the whole grasp protocol
     /// (--protocol grasp), or reaches that must not end in a grasp (withdraw, pass-by, rest).
@@ -93,6 +95,72 @@ pub struct ScenesArgs {
     /// Most objects per scene.
     #[arg(long, default_value_t = 6)]
     max_objects: usize,
+    /// How the objects are arranged. `random`: each placed on its own, at least 2 cm from the
+    /// others (the scenes as they always were: same seed, same files). `contact`: pairs of
+    /// objects side by side, their surfaces 0-3 mm apart (--contact-gap-mm), any two of the set.
+    /// `stack`: an object resting on the top face of another (a box, an upright can or the cup),
+    /// its base within that face, no wider than it. `wall`: a wall at the table's far edge and
+    /// objects whose back is 0-3 mm from it. `mixed`: all three in one scene. The other objects
+    /// of a scene are placed as in `random`; every object keeps its own label, and NAME_gt.json
+    /// lists the pairs (`contacts`: kind contact|stack, objects, labels, names, gap_mm measured
+    /// on the geometry) and the wall objects (`wall_contacts`). A scene has at least the objects
+    /// its arrangements need (--min-objects is raised to it; --max-objects must allow it).
+    #[arg(long, default_value = "random", value_name = "LAYOUT", value_parser = parse_layout)]
+    layout: Layout,
+    /// Pairs of objects side by side per scene (layouts contact, mixed) [default: 1].
+    #[arg(long, value_name = "N")]
+    contact_pairs: Option<usize>,
+    /// Objects stacked on another per scene (layouts stack, mixed) [default: 1].
+    #[arg(long, value_name = "N")]
+    stacks: Option<usize>,
+    /// Objects against the wall per scene (layouts wall: default 2, mixed: default 1).
+    #[arg(long, value_name = "N")]
+    wall_objects: Option<usize>,
+    /// Gap of a contact pair's surfaces and of a wall object to the wall, mm: MM or MIN..MAX,
+    /// drawn uniformly [default: 0..3].
+    #[arg(long, value_name = "MM|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    contact_gap_mm: Option<Range>,
+}
+
+/// Parses `--layout`.
+fn parse_layout(s: &str) -> Result<Layout, String> {
+    s.parse::<Layout>().map_err(|e| e.to_string())
+}
+
+/// The layout options of `sim scenes`.
+fn layout_config(a: &ScenesArgs) -> anyhow::Result<LayoutConfig> {
+    let d = LayoutConfig::of(a.layout);
+    let layout = LayoutConfig {
+        contact_pairs: a.contact_pairs.unwrap_or(d.contact_pairs),
+        stacks: a.stacks.unwrap_or(d.stacks),
+        wall_objects: a.wall_objects.unwrap_or(d.wall_objects),
+        gap_mm: a.contact_gap_mm.unwrap_or(d.gap_mm),
+        ..d
+    };
+    Ok(layout)
+}
+
+/// A scene-option error, prefixed with the flag it concerns.
+fn scene_error(e: SimError) -> anyhow::Error {
+    let flag = match &e {
+        SimError::InvalidParameter { field, .. } => match *field {
+            "contact_pairs" => Some("--contact-pairs"),
+            "stacks" => Some("--stacks"),
+            "wall_objects" => Some("--wall-objects"),
+            "contact_pairs/stacks/wall_objects" => Some("--contact-pairs/--stacks/--wall-objects"),
+            "contact_gap_mm" => Some("--contact-gap-mm"),
+            "layout" => Some("--layout"),
+            "max_objects" => Some("--max-objects"),
+            "min_objects" => Some("--min-objects"),
+            "min_objects/max_objects" => Some("--min-objects/--max-objects"),
+            _ => None,
+        },
+        _ => None,
+    };
+    match flag {
+        Some(f) => anyhow::anyhow!("{f}: {e}"),
+        None => anyhow::anyhow!("scene options: {e}"),
+    }
 }
 
 /// `exograsp sim approach`.
@@ -244,7 +312,7 @@ fn min_visible_px(c: &Common) -> usize {
 /// Runs the subcommand.
 pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     match command {
-        Command::Scenes(a) => scenes(a),
+        Command::Scenes(a) => scenes(*a),
         Command::Approach(a) => approach(*a),
         Command::Objects => {
             objects();
@@ -312,9 +380,10 @@ fn scenes(a: ScenesArgs) -> anyhow::Result<ExitCode> {
         min_objects: a.min_objects,
         max_objects: a.max_objects,
         wall: c.wall,
+        layout: layout_config(&a)?,
         ..SceneConfig::default()
     };
-    scene.validate().context("scene options")?;
+    scene.validate().map_err(scene_error)?;
     let spec = ScenesSpec {
         scene,
         sensor: sensor(c)?,

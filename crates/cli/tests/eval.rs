@@ -294,3 +294,116 @@ fn rsr_slice_scores_with_the_defaults() {
         assert!(successes >= 4, "{name}: {successes} of 5 keyframes: {g}");
     }
 }
+
+/// Scenes of `--layout mixed` (contact pairs, stacks, wall objects): `eval accuracy` counts every
+/// pair of the ground truth and says what became of each. This tests the reporting, not how well
+/// the detector splits touching objects.
+#[test]
+fn accuracy_reports_touching_pairs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = tmp.path().join("mixed");
+    ok(&exograsp(&[
+        "sim",
+        "scenes",
+        "--out",
+        set.to_str().unwrap(),
+        "--layout",
+        "mixed",
+        "--contact-pairs",
+        "2",
+        "--max-objects",
+        "7",
+        "--count",
+        "4",
+        "--seed",
+        "12",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--min-visible-px",
+        "60",
+    ]));
+    // The pairs and wall objects of the ground truth, read from the files.
+    let (mut contact, mut stack, mut wall) = (0, 0, 0);
+    for i in 0..4 {
+        let gt: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(set.join(format!("scene_{i:04}_gt.json"))).unwrap(),
+        )
+        .unwrap();
+        for c in gt["contacts"].as_array().unwrap() {
+            match c["kind"].as_str().unwrap() {
+                "contact" => contact += 1,
+                "stack" => stack += 1,
+                k => panic!("kind {k}"),
+            }
+        }
+        wall += gt["wall_contacts"].as_array().unwrap().len();
+    }
+    assert_eq!((contact, stack, wall), (8, 4, 4));
+    let mut args = vec![
+        "eval",
+        "accuracy",
+        set.to_str().unwrap(),
+        "--format",
+        "json",
+    ];
+    args.extend(SMALL);
+    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    let report = &v["runs"][0]["sets"][0]["report"];
+    let rows = report["touching"]["pairs"].as_array().unwrap();
+    let kinds: Vec<&str> = rows.iter().map(|r| r["kind"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["contact", "stack", "all"]);
+    let n = |r: &serde_json::Value, k: &str| r[k].as_u64().unwrap() as usize;
+    assert_eq!(n(&rows[0], "pairs"), contact);
+    assert_eq!(n(&rows[1], "pairs"), stack);
+    assert_eq!(n(&rows[2], "pairs"), contact + stack);
+    // The per-frame outcomes add up to the rows.
+    let frames = report["frames"].as_array().unwrap();
+    for (row, kind) in rows.iter().zip(["contact", "stack"]) {
+        let outcomes: Vec<String> = frames
+            .iter()
+            .flat_map(|f| f["pairs"].as_array().cloned().unwrap_or_default())
+            .filter(|p| p["kind"] == kind)
+            .map(|p| p["outcome"].as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(outcomes.len(), n(row, "pairs"));
+        let count = |o: &str| outcomes.iter().filter(|x| *x == o).count();
+        assert_eq!(count("split"), n(row, "split"), "{kind}");
+        assert_eq!(count("merged"), n(row, "merged"), "{kind}");
+        assert_eq!(count("unmatched"), n(row, "unmatched"), "{kind}");
+        let scored = n(row, "scored");
+        assert_eq!(scored, n(row, "pairs") - count("not_scored"));
+        assert_eq!(
+            scored,
+            n(row, "split") + n(row, "merged") + n(row, "unmatched")
+        );
+        match row["separation_rate"].as_f64() {
+            Some(r) => assert!((r - n(row, "split") as f64 / scored as f64).abs() < 1e-12),
+            None => assert_eq!(scored, 0),
+        }
+    }
+    assert_eq!(n(&report["touching"]["wall"], "objects"), wall);
+    // The table shows them too.
+    let mut table = vec!["eval", "accuracy", set.to_str().unwrap()];
+    table.extend(SMALL);
+    let t = ok(&exograsp(&table));
+    assert!(
+        t.contains("touching pairs") && t.contains("separation"),
+        "{t}"
+    );
+    assert!(t.contains("objects against the wall"), "{t}");
+    // A default-layout set has no touching section.
+    let plain = tmp.path().join("plain");
+    scenes(&plain, "2");
+    let mut args = vec![
+        "eval",
+        "accuracy",
+        plain.to_str().unwrap(),
+        "--format",
+        "json",
+    ];
+    args.extend(SMALL);
+    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    assert!(v["runs"][0]["sets"][0]["report"].get("touching").is_none());
+}

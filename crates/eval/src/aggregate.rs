@@ -7,6 +7,7 @@ use exograsp_core::{StageTimes, Status};
 use serde::{Deserialize, Serialize};
 
 use crate::score::{FrameScore, TargetOutcome};
+use crate::touching::{pair_outcome, touching_report, PairOutcome, TouchingReport, TruthPair};
 
 /// The paper's object groups (Section II-A).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -60,6 +61,10 @@ pub struct FrameRecord {
     /// The scored configuration's `target.min_cluster_points`: fewer cloud points on an object
     /// and the detector cannot pick it.
     pub min_cluster_points: usize,
+    /// Pairs of objects in contact or stacked (by index), from the ground truth.
+    pub pairs: Vec<TruthPair>,
+    /// Objects against the wall (by index).
+    pub wall_objects: Vec<usize>,
 }
 
 /// Mean of `x` (`None` when empty).
@@ -237,6 +242,21 @@ pub struct FrameRow {
     pub total_ms: f64,
     /// Per object: name, pixels, best IoU.
     pub objects: Vec<FrameObject>,
+    /// Pairs in contact and what the detector made of them ([`crate::touching`]); absent when
+    /// the frame has none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<FramePair>,
+}
+
+/// One pair of objects in contact in one frame of the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FramePair {
+    /// `contact` or `stack`.
+    pub kind: exograsp_sim::ContactKind,
+    /// The objects' names (a stack: lower, upper).
+    pub names: [String; 2],
+    /// Split, merged, unmatched or not scored.
+    pub outcome: PairOutcome,
 }
 
 /// One object of one frame in the report.
@@ -267,6 +287,10 @@ pub struct AccuracyReport {
     pub timing: Timing,
     /// Per frame.
     pub frames: Vec<FrameRow>,
+    /// Pairs in contact split or merged, objects against the wall recalled
+    /// ([`crate::touching`]); absent when the ground truth has none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub touching: Option<TouchingReport>,
 }
 
 /// Builds the report of a set from its scored frames.
@@ -388,6 +412,15 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
                     recalled: o.recalled,
                 })
                 .collect(),
+            pairs: r
+                .pairs
+                .iter()
+                .map(|p| FramePair {
+                    kind: p.kind,
+                    names: p.objects.map(|j| meta(j).name.clone()),
+                    outcome: pair_outcome(s, p),
+                })
+                .collect(),
         });
     }
     let n = records.len();
@@ -439,6 +472,11 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             },
         },
         frames,
+        touching: touching_report(
+            records
+                .iter()
+                .map(|r| (&r.score, &r.pairs[..], &r.wall_objects[..])),
+        ),
     }
 }
 
@@ -494,6 +532,8 @@ mod tests {
             // Object j has 20 + 10·j cloud points; 30 are needed.
             cloud_points: (0..names.len()).map(|j| 20 + 10 * j).collect(),
             min_cluster_points: 30,
+            pairs: Vec::new(),
+            wall_objects: Vec::new(),
         }
     }
 

@@ -57,6 +57,8 @@ fn detect_and_score(
             &det.cloud().pixel,
         ),
         min_cluster_points: det.config().target.min_cluster_points,
+        pairs: frame.pairs.clone(),
+        wall_objects: frame.wall_objects.clone(),
     })
 }
 

@@ -9,6 +9,7 @@
 //! |---|---|---|
 //! | [`convention`] | label conventions (sim, mOSD) → per-pixel truth | no |
 //! | [`score`] | IoU, plane IoU, recall, over-/under-segmentation, target outcome of one frame | no |
+//! | [`touching`] | objects in contact or stacked: split or merged (pair separation rate); objects against a wall | no |
 //! | [`truth_target`] | eq. 14 on the true segmentation (sets without a ground-truth JSON) | no |
 //! | [`aggregate`] | totals, per object, per seen/unseen group, timing | no |
 //! | [`rsr`] | keyframes and eq. 16 | no |
@@ -29,6 +30,7 @@ pub mod loader;
 pub mod report;
 pub mod rsr;
 pub mod score;
+pub mod touching;
 pub mod truth_target;
 
 pub use aggregate::{accuracy_report, AccuracyReport, Group, ObjectMeta};

@@ -17,7 +17,10 @@
 //! true-target candidates, [`crate::truth_target`]; from the labels when absent), `target.label`
 //! (or `.index`; null = no target; checked, but the evaluation recomputes the target for the
 //! detector configuration it scores), and for approach sequences `sequence.frame_index`,
-//! `sequence.approached_index`, `sequence.camera_to_object_mm`.
+//! `sequence.approached_index`, `sequence.camera_to_object_mm`; and, when present (layouts other
+//! than `random` of `exograsp sim scenes`), `contacts[].kind` (`contact` or `stack`) with
+//! `contacts[].objects` (two object indices k) and `wall_contacts[].object`, the pairs and wall
+//! objects [`crate::touching`] scores.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +32,7 @@ use serde_json::Value;
 use crate::aggregate::{Group, ObjectMeta};
 use crate::convention::{LabelConvention, TruthImage};
 use crate::error::EvalError;
+use crate::touching::TruthPair;
 use crate::truth_target::{label_candidates, pick_target, rule_distance_mm, Candidate};
 
 /// `--labels`: the convention, or automatic choice.
@@ -94,6 +98,10 @@ pub struct LabelledFrame {
     pub candidates: Vec<Candidate>,
     /// Sequence data (approach sets).
     pub sequence: Option<SequenceTruth>,
+    /// Objects in contact or stacked, by truth index (empty when the ground truth has none).
+    pub pairs: Vec<TruthPair>,
+    /// Objects against the wall, by truth index.
+    pub wall_objects: Vec<usize>,
 }
 
 impl LabelledFrame {
@@ -164,6 +172,10 @@ pub struct GtFile {
     pub target_optical_axis: Option<Option<u32>>,
     /// Frame index and approached object id, and the true distance, for sequences.
     pub sequence: Option<(usize, u32, Option<f64>)>,
+    /// Pairs of objects in contact (`contacts`): kind and the two object ids.
+    pub contacts: Vec<(exograsp_sim::ContactKind, [u32; 2])>,
+    /// Objects against the wall (`wall_contacts[].object`), ids.
+    pub wall_objects: Vec<u32>,
 }
 
 fn gt_err(path: &Path, message: impl Into<String>) -> EvalError {
@@ -318,12 +330,68 @@ pub fn parse_gt(path: &Path, text: &str) -> Result<GtFile, EvalError> {
             Some((frame_index as usize, approached, dist))
         }
     };
+    let mut contacts = Vec::new();
+    match v.get("contacts") {
+        None | Some(Value::Null) => {}
+        Some(Value::Array(list)) => {
+            for (i, c) in list.iter().enumerate() {
+                let field = format!("contacts[{i}]");
+                let kind = match c.get("kind").and_then(Value::as_str) {
+                    Some("contact") => exograsp_sim::ContactKind::Contact,
+                    Some("stack") => exograsp_sim::ContactKind::Stack,
+                    _ => {
+                        return Err(gt_err(
+                            path,
+                            format!("{field}.kind: expected \"contact\" or \"stack\""),
+                        ))
+                    }
+                };
+                let ids: Option<Vec<u32>> = c.get("objects").and_then(Value::as_array).map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()))
+                        .collect()
+                });
+                let pair = match ids.as_deref() {
+                    Some(&[a, b]) if a != b => [
+                        known(a, &format!("{field}.objects"))?,
+                        known(b, &format!("{field}.objects"))?,
+                    ],
+                    _ => {
+                        return Err(gt_err(
+                            path,
+                            format!("{field}.objects: expected two different object indices"),
+                        ))
+                    }
+                };
+                contacts.push((kind, pair));
+            }
+        }
+        Some(_) => return Err(gt_err(path, "contacts: expected an array")),
+    }
+    let mut wall_objects = Vec::new();
+    match v.get("wall_contacts") {
+        None | Some(Value::Null) => {}
+        Some(Value::Array(list)) => {
+            for (i, w) in list.iter().enumerate() {
+                let field = format!("wall_contacts[{i}].object");
+                let id = w
+                    .get("object")
+                    .and_then(Value::as_u64)
+                    .and_then(|x| u32::try_from(x).ok())
+                    .ok_or_else(|| gt_err(path, format!("{field}: expected an object index")))?;
+                wall_objects.push(known(id, &field)?);
+            }
+        }
+        Some(_) => return Err(gt_err(path, "wall_contacts: expected an array")),
+    }
     Ok(GtFile {
         size,
         objects,
         target,
         target_optical_axis,
         sequence,
+        contacts,
+        wall_objects,
     })
 }
 
@@ -469,6 +537,35 @@ pub fn load_frame(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let from_labels = label_candidates(&truth, &depth, &intrinsics);
+    let (pairs, wall_objects) = match &gt {
+        Some(g) => {
+            let idx = |id: u32| {
+                truth.object_index(id).ok_or_else(|| {
+                    gt_err(
+                        &gt_path,
+                        format!("object {id} of `contacts` has no truth index"),
+                    )
+                })
+            };
+            let pairs = g
+                .contacts
+                .iter()
+                .map(|&(kind, [a, b])| {
+                    Ok(TruthPair {
+                        kind,
+                        objects: [idx(a)?, idx(b)?],
+                    })
+                })
+                .collect::<Result<Vec<_>, EvalError>>()?;
+            let wall = g
+                .wall_objects
+                .iter()
+                .map(|&id| idx(id))
+                .collect::<Result<Vec<_>, EvalError>>()?;
+            (pairs, wall)
+        }
+        None => (Vec::new(), Vec::new()),
+    };
     let (objects, candidates, sequence) = match &gt {
         Some(g) => {
             let mut objects = Vec::with_capacity(truth.objects());
@@ -523,6 +620,8 @@ pub fn load_frame(
         objects,
         candidates,
         sequence,
+        pairs,
+        wall_objects,
     })
 }
 
@@ -739,6 +838,42 @@ mod tests {
         assert!(e.contains("objects: expected an array"), "{e}");
         let e = parse_gt(p, "{").unwrap_err().to_string();
         assert!(e.contains("f_gt.json: not valid JSON"), "{e}");
+    }
+
+    #[test]
+    fn parses_contacts_and_names_bad_ones() {
+        use exograsp_sim::ContactKind;
+        let p = Path::new("f_gt.json");
+        let base = r#"{"objects":[{"index":0,"name":"cup"},{"index":1,"name":"plum"},
+            {"index":2,"name":"purse"}]"#;
+        let with = |tail: &str| format!("{base},{tail}}}");
+        let g = parse_gt(
+            p,
+            &with(
+                r#""contacts":[{"kind":"stack","objects":[2,1],"gap_mm":0},
+                {"kind":"contact","objects":[0,2]}],"wall_contacts":[{"object":1}]"#,
+            ),
+        )
+        .unwrap();
+        assert_eq!(
+            g.contacts,
+            vec![(ContactKind::Stack, [2, 1]), (ContactKind::Contact, [0, 2])]
+        );
+        assert_eq!(g.wall_objects, vec![1]);
+        assert!(parse_gt(p, &format!("{base}}}"))
+            .unwrap()
+            .contacts
+            .is_empty());
+        let e = |tail: &str| parse_gt(p, &with(tail)).unwrap_err().to_string();
+        assert!(e(r#""contacts":[{"kind":"touch","objects":[0,1]}]"#)
+            .contains("contacts[0].kind: expected \"contact\" or \"stack\""));
+        assert!(e(r#""contacts":[{"kind":"stack","objects":[1,1]}]"#)
+            .contains("contacts[0].objects: expected two different object indices"));
+        assert!(e(r#""contacts":[{"kind":"stack","objects":[0,7]}]"#)
+            .contains("contacts[0].objects: object 7 (label 17) is not in `objects`"));
+        assert!(e(r#""contacts":{}"#).contains("contacts: expected an array"));
+        assert!(e(r#""wall_contacts":[{"object":"x"}]"#)
+            .contains("wall_contacts[0].object: expected an object index"));
     }
 
     #[test]

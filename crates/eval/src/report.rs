@@ -123,6 +123,9 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
         "target outcomes             {}",
         outcome_list(&r.outcomes)
     );
+    if let Some(t) = &r.touching {
+        touching_table(&mut out, t);
+    }
     if !r.groups.is_empty() {
         out.push('\n');
         rows_table(&mut out, "group", &r.groups);
@@ -178,6 +181,48 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
         }
     }
     out
+}
+
+/// The touching-objects counts ([`crate::touching`]).
+fn touching_table(out: &mut String, t: &crate::touching::TouchingReport) {
+    if !t.pairs.is_empty() {
+        let _ = writeln!(
+            out,
+            "touching pairs              {:<8} {:>6} {:>7} {:>6} {:>7} {:>10} {:>11} {:>15}",
+            "kind",
+            "pairs",
+            "scored",
+            "split",
+            "merged",
+            "unmatched",
+            "separation",
+            "split+recalled"
+        );
+        for p in &t.pairs {
+            let _ = writeln!(
+                out,
+                "                            {:<8} {:>6} {:>7} {:>6} {:>7} {:>10} {:>11} {:>15}",
+                p.kind,
+                p.pairs,
+                p.scored,
+                p.split,
+                p.merged,
+                p.unmatched,
+                f3(p.separation_rate),
+                p.split_recalled
+            );
+        }
+    }
+    if let Some(w) = &t.wall {
+        let _ = writeln!(
+            out,
+            "objects against the wall    recall {} ({}/{} evaluated, {} in the ground truth)",
+            f3(w.recall),
+            w.recalled,
+            w.evaluated,
+            w.objects
+        );
+    }
 }
 
 /// One line per configuration of a sweep: `(label, report)`.

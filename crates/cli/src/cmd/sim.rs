@@ -64,7 +64,8 @@ pub struct Common {
     /// whose stereo search finds no match there. Default 0.2 (the paper's lower threshold).
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     min_range_m: Option<f64>,
-    /// Add a wall behind the table.
+    /// Add a wall behind the table, 0.2-0.6 m beyond its far edge (nothing stands against it;
+    /// `sim scenes --layout wall|mixed` put a wall at the table's edge, with objects against it).
     #[arg(long)]
     wall: bool,
     /// Minimum visible pixels of a ground-truth target candidate (the `target` of NAME_gt.json).

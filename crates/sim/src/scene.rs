@@ -252,8 +252,9 @@ pub struct SceneConfig {
     pub spread_m: f64,
     /// Camera pose distribution.
     pub camera: CameraConfig,
-    /// How the objects are arranged ([`crate::layout`]). Default `random`: independent
-    /// placement (not written to manifests, which stay as they were).
+    /// How the objects are arranged ([`crate::layout`]) in single scenes ([`generate_scene`];
+    /// approach sequences place their objects independently whatever this says). Default
+    /// `random`: independent placement (not written to manifests, which stay as they were).
     #[serde(skip_serializing_if = "LayoutConfig::is_random")]
     pub layout: LayoutConfig,
 }

@@ -407,3 +407,51 @@ fn accuracy_reports_touching_pairs() {
     let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
     assert!(v["runs"][0]["sets"][0]["report"].get("touching").is_none());
 }
+
+/// Objects side by side: the separation stage (`separation.enabled`, the default) splits
+/// touching pairs that DBSCAN alone joins, on 640×480 scenes of every catalogue object.
+#[test]
+fn separation_splits_touching_pairs_dbscan_joins() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = tmp.path().join("contact");
+    ok(&exograsp(&[
+        "sim",
+        "scenes",
+        "--out",
+        set.to_str().unwrap(),
+        "--layout",
+        "contact",
+        "--contact-pairs",
+        "2",
+        "--count",
+        "16",
+        "--seed",
+        "31",
+    ]));
+    let split = |enabled: &str| {
+        let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&[
+            "eval",
+            "accuracy",
+            set.to_str().unwrap(),
+            "--set",
+            &format!("separation.enabled={enabled}"),
+            "--format",
+            "json",
+        ])))
+        .unwrap();
+        let row = &v["runs"][0]["sets"][0]["report"]["touching"]["pairs"][0];
+        assert_eq!(row["kind"], "contact");
+        (
+            row["split"].as_u64().unwrap(),
+            row["scored"].as_u64().unwrap(),
+        )
+    };
+    let (off, scored) = split("false");
+    let (on, scored_on) = split("true");
+    assert_eq!(scored, scored_on);
+    assert!(scored >= 8, "{scored} scored pairs");
+    assert!(
+        on > off && on * 10 >= scored * 6,
+        "split {on}/{scored} with separation, {off}/{scored} without"
+    );
+}

@@ -190,10 +190,10 @@ impl SupportSearch {
                     self.sub_order.push(s);
                 }
             }
-            // A further plane PROSAC cannot find in a quarter of the hypotheses is small: the
+            // A further plane PROSAC cannot find in an eighth of the hypotheses is small: the
             // cap bounds the search's cost on frames with one big plane (no second one to find).
             let sub_cfg = ProsacConfig {
-                max_iterations: (cfg.prosac.max_iterations / 4).max(1),
+                max_iterations: (cfg.prosac.max_iterations / 8).max(1),
                 seed: cfg
                     .prosac
                     .seed

@@ -261,6 +261,8 @@ mod tests {
             truth,
             candidates,
             sequence: None,
+            pairs: Vec::new(),
+            wall_objects: Vec::new(),
         }
     }
 

@@ -422,7 +422,7 @@ mod tests {
             &mut hist,
         );
         assert_eq!((d, e), (2, 20.0));
-        // 1280×720 D435 at 0.6 m: d = 6 by default; the point budget of a 640×480 frame gives 11.
+        // 1280×720 D435 at 0.6 m: d = 7 by default; the point budget of a 640×480 frame gives 11.
         let (d, _, _) = adaptive_sampling(
             &flat(1280, 720, 600),
             &i(1280, 720, 921.0),
@@ -430,7 +430,7 @@ mod tests {
             20.0,
             &mut hist,
         );
-        assert_eq!(d, 6);
+        assert_eq!(d, 7);
         let small = CloudConfig {
             max_points: 8534,
             ..cfg.clone()

@@ -45,9 +45,11 @@ pub struct CloudConfig {
     /// at 60° from facing it (2 gave 12 and 6: the sides of boxes at 1 m broke up).
     pub spacing_ratio: f64,
     /// Range-adaptive: the point budget that sets the coarsest decimation of a large frame,
-    /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 25600 (1280×720 keeps
-    /// decimation 6, 1920×1080 gets 9). 8534 (640×480 at 6) makes 1280×720 frames decimation 11
-    /// and ~3× faster, but loses the only target of ClearGrasp 000000153-transparent.
+    /// ⌈√(W·H / max_points)⌉ when that exceeds `decimation`. Default 22000 (1280×720 gets
+    /// decimation 7, 1920×1080 gets 10): on ClearGrasp 000000153-opaque the two touching bottles
+    /// come apart (one cluster at decimation 6), and the 1280×720 frames meet the 3 ms median on
+    /// one core. 18000 (decimation 8) or 8534 (640×480 at 6: decimation 11) are faster still but
+    /// lose the only target of ClearGrasp 000000153-transparent.
     pub max_points: usize,
 }
 
@@ -61,7 +63,7 @@ impl Default for CloudConfig {
             voxel_mm: 0.0,
             range_adaptive: true,
             spacing_ratio: 2.5,
-            max_points: 25600,
+            max_points: 22000,
         }
     }
 }
@@ -123,6 +125,15 @@ pub struct ProsacConfig {
     pub tau_mm: f64,
     /// Hard cap on hypotheses. Default 1000 (Open3D's `num_iterations`).
     pub max_iterations: usize,
+    /// Steps 2–3b (density, PROSAC, the support search) run on the points of every s-th
+    /// decimation block row and column, s = ⌈√(N / `max_points`)⌉, of a cloud of N points; the
+    /// plane's support and every later step use all N.
+    /// Default 8534, the point count of a 640×480 frame at decimation 6: a frame the range rule
+    /// samples more densely (objects at 1 m, 1280×720 frames, far scenes) fits its plane at the
+    /// same cost. A cloud at decimation 1 (exact mode, scenes beyond ~2 m) is not subsampled:
+    /// on the TUM desk frame (248k points) the search on a 1-in-36 subsample took the floor for
+    /// the desk. 0 = every point (the paper's form).
+    pub max_points: usize,
     /// Stopping rule; see [`StopRule`].
     pub stop_rule: StopRule,
     /// Sampling-set sizes allowed for n* in the maximality criterion; see [`NStar`].
@@ -148,6 +159,7 @@ impl Default for ProsacConfig {
             m0_fraction: 0.25,
             tau_mm: 10.0,
             max_iterations: 1000,
+            max_points: 8534,
             stop_rule: StopRule::ChumMatas,
             n_star: NStar::Global,
             eta0: 0.05,
@@ -528,6 +540,7 @@ impl DetectConfig {
                 "plane.rule=\"largest\"",
                 "cloud.range_adaptive=false",
                 "prosac.m0_fraction=0",
+                "prosac.max_points=0",
                 "prosac.refit=false",
                 "prosac.min_support=3",
                 "residual.drop_far_side=false",

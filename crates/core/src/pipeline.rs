@@ -47,6 +47,13 @@ pub struct Detector {
     separated: bool,
     occupied: Vec<bool>,
     min_points: Vec<u32>,
+    stride: usize,
+    subset_of: Vec<u32>,
+    block_sub: Vec<u32>,
+    px: Vec<f32>,
+    py: Vec<f32>,
+    pz: Vec<f32>,
+    plane_cfg: DetectConfig,
     cells: Vec<u32>,
     /// Depth histogram of the range-adaptive rule.
     depth_hist: Vec<u32>,
@@ -86,6 +93,13 @@ impl Detector {
             separated: false,
             occupied: Vec::new(),
             min_points: Vec::new(),
+            stride: 1,
+            subset_of: Vec::new(),
+            block_sub: Vec::new(),
+            px: Vec::new(),
+            py: Vec::new(),
+            pz: Vec::new(),
+            plane_cfg: DetectConfig::default(),
             cells: Vec::new(),
             depth_hist: Vec::new(),
             epsilon_mm: 0.0,
@@ -147,8 +161,14 @@ impl Detector {
 
     /// Confidence w_i (eq. 5) of point `i` of the last frame (0 when the frame stopped before
     /// step 2).
+    /// With `prosac.max_points` subsampling, a point's confidence is that of the subsampled point
+    /// of its s × s block group (0 when that block has no point).
     pub fn confidence(&self, i: usize) -> f64 {
-        self.density.confidence(i)
+        match self.subset_of.get(i) {
+            None if self.stride <= 1 => self.density.confidence(i),
+            Some(&j) if j != u32::MAX => self.density.confidence(j as usize),
+            _ => 0.0,
+        }
     }
 
     /// Runs Algorithm 1 on one frame: eq. 3 → eq. 4–5 → eq. 6–9 → H_t → DBSCAN → PCA / G_t →
@@ -179,7 +199,7 @@ impl Detector {
         self.density.clear();
         self.support.candidates.clear();
         // Range-adaptive decimation and ε (`cloud.range_adaptive`).
-        let (decimation, eps_mm, _) = crate::cloud::adaptive_sampling(
+        let (decimation, eps_mm, z_med_mm) = crate::cloud::adaptive_sampling(
             depth,
             intrinsics,
             &cfg.cloud,
@@ -218,22 +238,76 @@ impl Detector {
             return Ok(det);
         }
 
-        // Step 2 (eq. 4–5).
-        let eps = eps_mm as f32;
-        self.grid
-            .build(&self.cloud.x, &self.cloud.y, &self.cloud.z, eps);
+        // Steps 2–3b on every k-th point (`prosac.max_points`).
+        // The subsample keeps the points of every s-th block row and column,
+        // s = ⌈√(N / max_points)⌉, so it stays uniform over the image; `stride` = s² scales the
+        // point counts of these steps.
+        let s_blocks = if cfg.prosac.max_points == 0 || n <= cfg.prosac.max_points || decimation < 2
+        {
+            1
+        } else {
+            ((n as f64 / cfg.prosac.max_points as f64).sqrt().ceil() as u32).max(1)
+        };
+        let stride = (s_blocks * s_blocks) as usize;
+        self.stride = stride;
+        self.subset_of.clear();
+        if stride > 1 {
+            self.px.clear();
+            self.py.clear();
+            self.pz.clear();
+            let (w, h) = self.cloud.image_size();
+            let dcm = self.cloud.decimation();
+            let cols = w.div_ceil(dcm);
+            self.block_sub.clear();
+            self.block_sub
+                .resize((cols * h.div_ceil(dcm)) as usize, u32::MAX);
+            for i in 0..n {
+                let px = self.cloud.pixel[i];
+                let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
+                if bx % s_blocks == 0 && by % s_blocks == 0 {
+                    self.block_sub[(by * cols + bx) as usize] = self.px.len() as u32;
+                    self.px.push(self.cloud.x[i]);
+                    self.py.push(self.cloud.y[i]);
+                    self.pz.push(self.cloud.z[i]);
+                }
+            }
+            // Each point's stand-in for its confidence: the subsampled point of its s × s group.
+            for i in 0..n {
+                let px = self.cloud.pixel[i];
+                let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
+                let (rx, ry) = (bx - bx % s_blocks, by - by % s_blocks);
+                self.subset_of
+                    .push(self.block_sub[(ry * cols + rx) as usize]);
+            }
+            // Point counts of these steps are counts of the subsample.
+            self.plane_cfg.clone_from(cfg);
+            self.plane_cfg.prosac.min_support = (cfg.prosac.min_support / stride).max(3);
+            self.plane_cfg.plane.min_standing_points =
+                (cfg.plane.min_standing_points / stride).max(1);
+        }
+        let (px, py, pz, pcfg) = if stride > 1 {
+            (&self.px, &self.py, &self.pz, &self.plane_cfg)
+        } else {
+            (&self.cloud.x, &self.cloud.y, &self.cloud.z, cfg)
+        };
+
+        // Step 2 (eq. 4–5). On a subsample, ε follows its spacing as the range rule does.
+        let eps = if stride > 1 && cfg.cloud.range_adaptive {
+            let f = 0.5 * (intrinsics.fx + intrinsics.fy);
+            let spacing = z_med_mm * f64::from(decimation * s_blocks) / f;
+            eps_mm.max(cfg.cloud.spacing_ratio * spacing) as f32
+        } else {
+            eps_mm as f32
+        };
+        self.grid.build(px, py, pz, eps);
         self.density.compute(&mut self.grid);
         let t2 = clock.now_ns();
         times.density = ms(t1, t2);
 
         // Step 3 (eq. 6–9).
-        let fit = self.prosac.fit(
-            &self.cloud.x,
-            &self.cloud.y,
-            &self.cloud.z,
-            &self.density.order,
-            &cfg.prosac,
-        );
+        let fit = self
+            .prosac
+            .fit(px, py, pz, &self.density.order, &pcfg.prosac);
         let t3 = clock.now_ns();
         times.prosac = ms(t2, t3);
         let Some(fit) = fit else {
@@ -247,16 +321,27 @@ impl Detector {
             return Ok(det);
         };
         // Step 3b: the support plane among several hypotheses (`plane.rule`).
-        let fit = self.support.choose(
-            &self.cloud.x,
-            &self.cloud.y,
-            &self.cloud.z,
+        let mut fit = self.support.choose(
+            px,
+            py,
+            pz,
             &self.density.order,
             fit,
             self.up_hint,
-            cfg,
+            pcfg,
             &mut self.prosac,
         );
+        if stride > 1 {
+            // The support over the whole cloud.
+            fit.inliers = crate::prosac::support(
+                &self.cloud.x,
+                &self.cloud.y,
+                &self.cloud.z,
+                &fit.plane,
+                cfg.prosac.tau_mm as f32,
+                0,
+            );
+        }
         let t3 = clock.now_ns();
         times.prosac = ms(t2, t3);
         det.plane = Some(fit);
@@ -280,7 +365,7 @@ impl Detector {
             let s = a * x + b * y + c * z + d;
             if s.abs() <= tau {
                 self.point_labels[i] = LABEL_PLANE;
-            } else if (s < 0.0 && drop_far) || self.support.is_background(i) {
+            } else if (s < 0.0 && drop_far) || self.support.is_background_at(x, y, z, tau) {
                 self.point_labels[i] = LABEL_NONE;
             } else {
                 self.residual.push(i as u32);

@@ -317,13 +317,27 @@ impl SupportSearch {
         fit
     }
 
-    /// Whether point `i` lies on a rejected candidate plane that is background (a wall).
+    /// Whether point `i` (of the cloud the search ran on) lies on a rejected candidate plane that
+    /// is background (a wall).
     #[inline]
     pub fn is_background(&self, i: usize) -> bool {
         match self.owner.get(i) {
             Some(&o) if o != 0 => self.background.get(o as usize - 1) == Some(&true),
             _ => false,
         }
+    }
+
+    /// Whether a point at (x, y, z) mm would belong to a background candidate: the first
+    /// candidate within `tau_mm` of it, in the order they were found (as [`Self::is_background`]
+    /// for the points of the search's own cloud), is background.
+    #[inline]
+    pub fn is_background_at(&self, x: f32, y: f32, z: f32, tau_mm: f32) -> bool {
+        for (c, &bg) in self.candidates.iter().zip(&self.background) {
+            if signed(&c.fit.plane, x, y, z).abs() <= tau_mm {
+                return bg;
+            }
+        }
+        false
     }
 
     fn push_candidate(
@@ -642,6 +656,50 @@ pub(crate) mod tests {
         assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
         let n = r.plane.unwrap().plane.normal;
         (up_angle_deg(n, scene.up_camera()), det)
+    }
+
+    #[test]
+    fn a_subsampled_search_finds_the_plane_of_the_whole_cloud() {
+        // Decimation 2: ~60k points, the search runs on every 3rd block row and column.
+        let scene = wall_scene();
+        let (depth, intr) = scene.render();
+        let mut fits = Vec::new();
+        for max_points in [8534, 0] {
+            let mut cfg = DetectConfig::default();
+            cfg.cloud.decimation = 2;
+            cfg.cloud.range_adaptive = false;
+            cfg.prosac.max_points = max_points;
+            let mut det = Detector::new(cfg).unwrap();
+            let r = det.detect(&depth, &intr, &mut NoClock).unwrap();
+            assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
+            assert!(r.points > 3 * 8534, "{} points", r.points);
+            let fit = r.plane.unwrap();
+            // The support is counted on the whole cloud either way.
+            assert_eq!(
+                fit.inliers,
+                crate::prosac::support(
+                    &det.cloud().x,
+                    &det.cloud().y,
+                    &det.cloud().z,
+                    &fit.plane,
+                    10.0,
+                    0
+                )
+            );
+            fits.push((
+                fit,
+                r.clusters.len(),
+                up_angle_deg(fit.plane.normal, scene.up_camera()),
+            ));
+        }
+        let ((a, ka, ua), (b, kb, ub)) = (fits[0], fits[1]);
+        assert!(ua < 2.0 && ub < 2.0, "{ua}° / {ub}° from up");
+        assert!((a.plane.d_mm - b.plane.d_mm).abs() < 3.0, "{a:?} vs {b:?}");
+        assert!(
+            a.inliers.abs_diff(b.inliers) * 50 < b.inliers,
+            "{a:?} vs {b:?}"
+        );
+        assert_eq!(ka, kb);
     }
 
     #[test]

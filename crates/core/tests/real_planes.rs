@@ -43,6 +43,7 @@ fn every_cleargrasp_frame_gets_the_table_at_the_paper_decimation() {
     let mut cfg = DetectConfig::default();
     cfg.cloud.range_adaptive = false;
     cfg.prosac.m0_fraction = 0.0;
+    cfg.prosac.max_points = 0;
     for name in frames() {
         let n = normal(&cfg, &name);
         assert!(is_table(n), "{name}: plane normal {n:?} is not the table");

@@ -186,8 +186,11 @@ impl NetConfig {
         )?;
         set(&mut c, "scouting/gossip/enabled", self.scouting.to_string())?;
         // A peer that is not there yet (or restarts) is retried in the background; the node
-        // waiting for it reports the endpoint after its own timeout.
-        set(&mut c, "connect/timeout_ms", "0".into())?;
+        // waiting for it reports the endpoint after its own timeout. (Zenoh's `timeout_ms = 0`
+        // would mean one attempt and no retry: a host started before its camera node would
+        // never connect. `-1`, no timeout, with `exit_on_failure = false` starts the retrying
+        // connector in the background and `open` returns.)
+        set(&mut c, "connect/timeout_ms", "-1".into())?;
         set(&mut c, "connect/exit_on_failure", "false".into())?;
         set(
             &mut c,

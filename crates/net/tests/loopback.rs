@@ -150,3 +150,32 @@ fn an_unreachable_camera_node_is_a_clear_error() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_host_started_before_its_camera_node_connects_when_the_node_comes_up() {
+    let port = free_port();
+    let (cam_cfg, host_cfg) = configs(port);
+    // The host's session first: nothing listens on the port yet.
+    let mut host = ZenohCamera::new("test/late", host_cfg).unwrap();
+    let handle = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(1500));
+        let mut publisher = CameraPublisher::open(&cam_cfg, "test/late", Codec::Rvl, 0.0).unwrap();
+        assert!(publisher
+            .wait_for_subscriber(Duration::from_secs(30))
+            .unwrap());
+        std::thread::sleep(Duration::from_millis(300));
+        publisher.publish(&frame(7)).unwrap();
+        std::thread::sleep(Duration::from_millis(500));
+        publisher
+    });
+    // The first open waits the peer timeout (10 s) for the first frame.
+    let info = host.open().unwrap();
+    assert_eq!(info.intrinsics, frame(7).intrinsics);
+    assert_eq!(
+        host.wait_frame(Duration::from_secs(5))
+            .unwrap()
+            .frame_number,
+        7
+    );
+    drop(handle.join().unwrap());
+}

@@ -83,6 +83,8 @@ pub struct Separator {
     seg_box: Vec<[u32; 4]>,
     seg_sum: Vec<[f64; 3]>,
     heights: Vec<f32>,
+    height_start: Vec<u32>,
+    fill: Vec<u32>,
     seg_height: Vec<f32>,
     touch: Vec<(u32, u32)>,
     parent: Vec<u32>,
@@ -418,27 +420,46 @@ impl Separator {
             pl.normal[2] as f32,
         ];
         let d_mm = pl.d_mm as f32;
+        // One pass: the heights of every large segment's points, grouped by segment.
         self.seg_height.clear();
         self.seg_height.resize(m, 0.0);
-        for s in 0..m {
-            if counts[s] == 0 {
+        self.height_start.clear();
+        self.height_start.resize(m + 1, 0);
+        let in_large = |h: usize| {
+            let sg = self.segment[h];
+            (labels[h] >= 0 && sg != UNASSIGNED && counts[sg as usize] > 0).then_some(sg as usize)
+        };
+        for h in 0..n {
+            if let Some(sg) = in_large(h) {
+                self.height_start[sg + 1] += 1;
+            }
+        }
+        for sg in 0..m {
+            self.height_start[sg + 1] += self.height_start[sg];
+        }
+        self.heights.clear();
+        self.heights.resize(self.height_start[m] as usize, 0.0);
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.height_start[..m]);
+        for h in 0..n {
+            if let Some(sg) = in_large(h) {
+                self.heights[self.fill[sg] as usize] =
+                    nrm[0] * x[h] + nrm[1] * y[h] + nrm[2] * z[h] + d_mm;
+                self.fill[sg] += 1;
+            }
+        }
+        for sg in 0..m {
+            let (a, b) = (
+                self.height_start[sg] as usize,
+                self.height_start[sg + 1] as usize,
+            );
+            if a == b {
                 continue;
             }
-            self.heights.clear();
-            for h in 0..n {
-                if self.segment[h] == s as u32 && labels[h] >= 0 {
-                    self.heights
-                        .push(nrm[0] * x[h] + nrm[1] * y[h] + nrm[2] * z[h] + d_mm);
-                }
-            }
-            if self.heights.is_empty() {
-                continue;
-            }
-            let mid = self.heights.len() / 2;
-            let (_, med, _) = self
-                .heights
-                .select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-            self.seg_height[s] = *med;
+            let part = &mut self.heights[a..b];
+            let mid = part.len() / 2;
+            let (_, med, _) = part.select_nth_unstable_by(mid, |p, q| p.total_cmp(q));
+            self.seg_height[sg] = *med;
         }
         self.parent.clear();
         self.parent.extend(0..m as u32);

@@ -30,6 +30,7 @@ pub mod grid;
 pub mod pca;
 pub mod pipeline;
 pub mod prosac;
+pub mod quantiles;
 pub mod rng;
 pub mod scene;
 pub mod separate;

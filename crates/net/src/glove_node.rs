@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use exograsp_core::quantiles::Quantiles;
 use exograsp_link::{GloveLink, LinkConfig, LinkError};
 use exograsp_protocol::NakReason;
 use zenoh::sample::SampleKind;
@@ -31,7 +32,7 @@ pub struct CommandLatency {
 }
 
 /// What the glove node did, for its summary.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct NodeReport {
     /// Commands received.
     pub commands: u64,
@@ -41,8 +42,8 @@ pub struct NodeReport {
     pub host_losses: u64,
     /// Servo commands the board refused for its rate limit.
     pub rate_limited: u64,
-    /// Frame → node latencies, ms, one per new frame seen in the commands.
-    pub frame_to_node_ms: Vec<f64>,
+    /// Frame → node latencies, ms, one per new frame seen in the commands (constant memory).
+    pub frame_to_node_ms: Quantiles,
 }
 
 #[derive(Default)]

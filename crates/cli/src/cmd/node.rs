@@ -272,8 +272,7 @@ fn glove(a: GloveArgs) -> anyhow::Result<ExitCode> {
     let report = exograsp_net::glove_node::run_glove_node(port, &a.key, &config, &stop, |l| {
         eprintln!("{l}")
     })?;
-    let mut lat = report.frame_to_node_ms.clone();
-    lat.sort_by(f64::total_cmp);
+    let lat = &report.frame_to_node_ms;
     let mut out = serde_json::json!({
         "node": "glove",
         "commands": report.commands,
@@ -284,8 +283,8 @@ fn glove(a: GloveArgs) -> anyhow::Result<ExitCode> {
     if a.latency {
         out["frame_to_node_ms"] = serde_json::json!({
             "n": lat.len(),
-            "p50": percentile(&lat, 0.5),
-            "p99": percentile(&lat, 0.99),
+            "p50": lat.quantile(0.5),
+            "p99": lat.quantile(0.99),
         });
     }
     println!("{out}");

@@ -35,6 +35,7 @@ fn detection(z_mm: f64) -> Detection {
         }),
         control_state: 90,
         timing_ms: StageTimes::default(),
+        point_weight: 1.0,
     }
 }
 

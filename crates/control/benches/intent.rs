@@ -55,6 +55,7 @@ fn detection(k: u64) -> Detection {
         target: None,
         control_state: 90,
         timing_ms: StageTimes::default(),
+        point_weight: 1.0,
     }
 }
 

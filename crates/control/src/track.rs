@@ -48,8 +48,9 @@ use crate::error::{check, finite_nonneg, finite_pos, ControlError};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrackerConfig {
-    /// Clusters with fewer points are not tracked. Default 30 (the perception core's
-    /// `target.min_cluster_points`, eq. 14's eligibility).
+    /// Clusters with fewer points are not tracked, each point counting the detection's
+    /// `point_weight`. Default 30 (the perception core's `target.min_cluster_points`, eq. 14's
+    /// eligibility).
     pub min_cluster_points: usize,
     /// Association gate at Δt = 0, mm. Default 60 mm.
     pub gate_mm: f64,
@@ -312,7 +313,7 @@ impl Tracker {
         let clusters: Vec<&Cluster> = det
             .clusters
             .iter()
-            .filter(|c| c.points >= self.cfg.min_cluster_points && finite3(c.centroid_mm))
+            .filter(|c| det.has_size(c, self.cfg.min_cluster_points) && finite3(c.centroid_mm))
             .collect();
 
         // 1. Constant-velocity prediction of every track that is not merged.
@@ -750,6 +751,7 @@ mod tests {
             target: None,
             control_state: 90,
             timing_ms: StageTimes::default(),
+            point_weight: 1.0,
         }
     }
 

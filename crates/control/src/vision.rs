@@ -1199,6 +1199,7 @@ mod tests {
             }),
             control_state: 90,
             timing_ms: StageTimes::default(),
+            point_weight: 1.0,
         };
         let z = TargetObservation::from_detection(&det, ControlGate::Z).unwrap();
         assert_eq!(z.distance_mm, 300.0);
@@ -1268,6 +1269,7 @@ mod tests {
                 target,
                 control_state: 90,
                 timing_ms: StageTimes::default(),
+                point_weight: 1.0,
             }
         }
 

@@ -43,6 +43,7 @@ fn detection(z_mm: Option<f64>) -> Detection {
             }),
             control_state: 90,
             timing_ms: StageTimes::default(),
+            point_weight: 1.0,
         },
         None => Detection {
             status: Status::NoObjects,
@@ -54,6 +55,7 @@ fn detection(z_mm: Option<f64>) -> Detection {
             target: None,
             control_state: 90,
             timing_ms: StageTimes::default(),
+            point_weight: 1.0,
         },
     }
 }

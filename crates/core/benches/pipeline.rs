@@ -33,14 +33,7 @@ const FRAMES: [&str; 9] = [
 ];
 
 fn intrinsics() -> Intrinsics {
-    Intrinsics {
-        width: 640,
-        height: 480,
-        fx: 612.937,
-        fy: 613.173,
-        cx: 322.549,
-        cy: 248.158,
-    }
+    common::uois_intrinsics()
 }
 
 fn load(name: &str) -> DepthImage {

@@ -288,14 +288,32 @@ pub enum TargetRule {
     OpticalAxis,
 }
 
+/// What `target.min_cluster_points` counts (not in the paper, which has no minimum).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterMeasure {
+    /// Points at the configured `cloud.decimation`: when range-adaptive sampling picks another
+    /// decimation d for a frame, each of its points stands for (d / `cloud.decimation`)² of
+    /// them, so the smallest target keeps the same image area (30 × 6² = 1080 px by default)
+    /// whatever the sampling.
+    Pixels,
+    /// Points of the frame as sampled: the minimum area grows when the frame is sampled
+    /// coarser and shrinks when finer.
+    Points,
+}
+
 /// Step 6–7: scene graph and target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TargetConfig {
     /// Target rule; see [`TargetRule`].
     pub rule: TargetRule,
-    /// Clusters with fewer points are reported but never chosen as target. Default 30.
+    /// Clusters smaller than this are reported but never chosen as target (counted as
+    /// `min_cluster_measure` says). Default 30.
     pub min_cluster_points: usize,
+    /// How a cluster's size is counted against `min_cluster_points`; see [`ClusterMeasure`].
+    /// Default `pixels`.
+    pub min_cluster_measure: ClusterMeasure,
 }
 
 impl Default for TargetConfig {
@@ -303,6 +321,7 @@ impl Default for TargetConfig {
         Self {
             rule: TargetRule::Norm,
             min_cluster_points: 30,
+            min_cluster_measure: ClusterMeasure::Pixels,
         }
     }
 }

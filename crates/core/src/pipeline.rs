@@ -1,7 +1,7 @@
 //! Algorithm 1 end to end, with buffers reused from frame to frame.
 
 use crate::cloud::PointCloud;
-use crate::config::{CloudConfig, DetectConfig};
+use crate::config::{CloudConfig, ClusterMeasure, DetectConfig};
 use crate::dbscan::{Dbscan, NOISE};
 use crate::density::Density;
 use crate::error::CoreError;
@@ -12,7 +12,7 @@ use crate::prosac::Prosac;
 use crate::scene::{Cluster, Detection, Edge, StageTimes, Status};
 use crate::separate::{SeparationInput, Separator};
 use crate::support::{unit, SupportSearch};
-use crate::target::{control_state, select_target};
+use crate::target::{control_state, select_target_weighted};
 use crate::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
 
 /// A monotonic clock supplied by the caller (the core reads no clock of its own).
@@ -227,6 +227,12 @@ impl Detector {
             target: None,
             control_state: crate::target::STOP,
             timing_ms: times,
+            point_weight: match cfg.target.min_cluster_measure {
+                ClusterMeasure::Pixels => {
+                    (f64::from(decimation) / f64::from(cfg.cloud.decimation.max(1))).powi(2)
+                }
+                ClusterMeasure::Points => 1.0,
+            },
         };
         if n < cfg.min_valid_points {
             det.status = Status::InvalidFrame;
@@ -533,12 +539,21 @@ impl Detector {
         }
 
         // Step 7: eq. 14 and eq. 15.
-        det.target = select_target(&det.clusters, &cfg.target);
+        det.target = select_target_weighted(&det.clusters, &cfg.target, det.point_weight);
         det.control_state = control_state(det.target.as_ref(), &cfg.control, true);
         if det.target.is_none() {
             det.status = Status::NoObjects;
+            let at = if det.point_weight == 1.0 {
+                String::new()
+            } else {
+                format!(
+                    " ({:.0} at this frame's decimation {})",
+                    (cfg.target.min_cluster_points as f64 / det.point_weight).ceil(),
+                    self.cloud.decimation()
+                )
+            };
             det.reason = Some(format!(
-                "{} clusters above the plane, none with at least target.min_cluster_points = {} points",
+                "{} clusters above the plane, none with at least target.min_cluster_points = {} points{at}",
                 det.clusters.len(),
                 cfg.target.min_cluster_points
             ));

@@ -141,4 +141,21 @@ pub struct Detection {
     pub control_state: u8,
     /// Per-stage wall time.
     pub timing_ms: StageTimes,
+    /// What one point of this frame counts for in the cluster size thresholds
+    /// (`target.min_cluster_points`, the tracker's): (d / `cloud.decimation`)² with
+    /// `target.min_cluster_measure = "pixels"` and range-adaptive decimation d, else 1.
+    #[serde(default = "one")]
+    pub point_weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl Detection {
+    /// Whether `cluster` is at least `min_points` in size, each of its points counting
+    /// [`Detection::point_weight`].
+    pub fn has_size(&self, cluster: &Cluster, min_points: usize) -> bool {
+        crate::target::has_size(cluster, min_points, self.point_weight)
+    }
 }

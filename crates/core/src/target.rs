@@ -6,10 +6,27 @@ use crate::scene::{Cluster, Target};
 /// The servo command that keeps the motor stationary (eq. 15).
 pub const STOP: u8 = 90;
 
+/// Whether `cluster` has at least `min_points` points, each counting `point_weight` (see
+/// [`crate::Detection::point_weight`]).
+pub fn has_size(cluster: &Cluster, min_points: usize, point_weight: f64) -> bool {
+    // The tolerance keeps exact products (120 points × 0.25 = 30) on the right side.
+    cluster.points as f64 * point_weight >= min_points as f64 - 1e-9
+}
+
 /// Eq. 14: the node of G_t chosen as target, among clusters with at least
 /// `min_cluster_points` points: argmin‖g_k‖₂ ([`TargetRule::Norm`]) or argmin √(x² + y²)
 /// ([`TargetRule::OpticalAxis`]). Ties go to the lower cluster id.
 pub fn select_target(clusters: &[Cluster], cfg: &TargetConfig) -> Option<Target> {
+    select_target_weighted(clusters, cfg, 1.0)
+}
+
+/// [`select_target`] with each point counting `point_weight` against `min_cluster_points`
+/// (see [`crate::config::ClusterMeasure`]).
+pub fn select_target_weighted(
+    clusters: &[Cluster],
+    cfg: &TargetConfig,
+    point_weight: f64,
+) -> Option<Target> {
     let key = |c: &Cluster| {
         let [x, y, z] = c.centroid_mm;
         match cfg.rule {
@@ -19,7 +36,7 @@ pub fn select_target(clusters: &[Cluster], cfg: &TargetConfig) -> Option<Target>
     };
     let best = clusters
         .iter()
-        .filter(|c| c.points >= cfg.min_cluster_points)
+        .filter(|c| has_size(c, cfg.min_cluster_points, point_weight))
         .min_by(|a, b| key(a).total_cmp(&key(b)).then(a.id.cmp(&b.id)))?;
     let [x, y, z] = best.centroid_mm;
     Some(Target {
@@ -80,6 +97,25 @@ mod tests {
         assert_eq!(select_target(&cs, &cfg).unwrap().id, 1);
         cfg.min_cluster_points = 1000;
         assert_eq!(select_target(&cs, &cfg), None);
+    }
+
+    #[test]
+    fn each_point_counts_its_weight() {
+        // Decimation 5 for a configured 6: a point stands for 25/36 of one; 30 points need 44.
+        let w = 25.0 / 36.0;
+        let cs = vec![
+            cluster(0, 43, [0.0, 0.0, 400.0]),
+            cluster(1, 44, [0.0, 0.0, 500.0]),
+        ];
+        let cfg = TargetConfig::default();
+        assert_eq!(select_target(&cs, &cfg).unwrap().id, 0);
+        assert_eq!(select_target_weighted(&cs, &cfg, w).unwrap().id, 1);
+        // Decimation 3: exactly 120 points are enough, 119 are not.
+        assert!(has_size(&cluster(0, 120, [0.0; 3]), 30, 0.25));
+        assert!(!has_size(&cluster(0, 119, [0.0; 3]), 30, 0.25));
+        // Decimation 7 for 1280 × 720: 23 points are enough.
+        assert!(has_size(&cluster(0, 23, [0.0; 3]), 30, 49.0 / 36.0));
+        assert!(!has_size(&cluster(0, 22, [0.0; 3]), 30, 49.0 / 36.0));
     }
 
     #[test]

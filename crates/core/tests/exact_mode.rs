@@ -5,21 +5,14 @@
 mod common;
 
 use exograsp_core::config::PlaneRule;
-use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics, NoClock, PlaneFit};
+use exograsp_core::{DepthImage, DetectConfig, Detector, NoClock, PlaneFit};
 
 fn load(name: &str) -> DepthImage {
     common::load_fixture(&format!("uois_lab_tabletop/{name}_depth.png"))
 }
 
 fn plane(name: &str, cfg: DetectConfig) -> PlaneFit {
-    let intr = Intrinsics {
-        width: 640,
-        height: 480,
-        fx: 612.937,
-        fy: 613.173,
-        cx: 322.549,
-        cy: 248.158,
-    };
+    let intr = common::uois_intrinsics();
     let mut det = Detector::new(cfg).unwrap();
     let r = det.detect(&load(name), &intr, &mut NoClock).unwrap();
     r.plane

@@ -5,7 +5,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics, NoClock};
+mod common;
+
+use exograsp_core::{DepthImage, DetectConfig, Detector, NoClock};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
@@ -31,20 +33,7 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn load(name: &str) -> DepthImage {
-    let path = format!(
-        "{}/../../fixtures/uois_lab_tabletop/{name}",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let mut r = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()))
-        .read_info()
-        .unwrap();
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).unwrap();
-    let data = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|c| u16::from_be_bytes([c[0], c[1]]))
-        .collect();
-    DepthImage::new(info.width, info.height, 0.001, data).unwrap()
+    common::load_fixture(&format!("uois_lab_tabletop/{name}"))
 }
 
 #[test]
@@ -52,14 +41,7 @@ fn steady_state_allocates_only_the_result() {
     let frames: Vec<DepthImage> = (0..9)
         .map(|i| load(&format!("image_000{i}_depth.png")))
         .collect();
-    let intr = Intrinsics {
-        width: 640,
-        height: 480,
-        fx: 612.937,
-        fy: 613.173,
-        cx: 322.549,
-        cy: 248.158,
-    };
+    let intr = common::uois_intrinsics();
     let mut det = Detector::new(DetectConfig::default()).unwrap();
     // Warm up on every frame so each buffer has reached its largest size.
     for f in &frames {

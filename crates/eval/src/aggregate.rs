@@ -58,8 +58,9 @@ pub struct FrameRecord {
     /// Per object (by index): points of the detector's cloud (after decimation) on its true
     /// pixels. Empty when not computed.
     pub cloud_points: Vec<usize>,
-    /// The scored configuration's `target.min_cluster_points`: fewer cloud points on an object
-    /// and the detector cannot pick it.
+    /// The scored configuration's `target.min_cluster_points` in this frame's points (each
+    /// point counting the detection's `point_weight`): fewer cloud points on an object and the
+    /// detector cannot pick it.
     pub min_cluster_points: usize,
     /// Pairs of objects in contact or stacked (by index), from the ground truth.
     pub pairs: Vec<TruthPair>,

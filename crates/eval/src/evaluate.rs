@@ -56,7 +56,10 @@ fn detect_and_score(
             &frame.truth,
             &det.cloud().pixel,
         ),
-        min_cluster_points: det.config().target.min_cluster_points,
+        // In this frame's points: each counts `point_weight` against the minimum.
+        min_cluster_points: (det.config().target.min_cluster_points as f64 / d.point_weight - 1e-9)
+            .ceil()
+            .max(0.0) as usize,
         pairs: frame.pairs.clone(),
         wall_objects: frame.wall_objects.clone(),
     })

@@ -281,6 +281,7 @@ mod tests {
             target: None,
             control_state: 90,
             timing_ms: Default::default(),
+            point_weight: 1.0,
         };
         let r = render_overlay(
             &depth,

@@ -92,6 +92,7 @@ fn scene() -> (DepthImage, Intrinsics, Vec<u16>, Detection) {
         }),
         control_state: 90,
         timing_ms: StageTimes::default(),
+        point_weight: 1.0,
     };
     (DepthImage::new(w, h, 0.001, depth).unwrap(), k, labels, det)
 }

@@ -274,6 +274,7 @@ pub fn detect(objects: &[Object], f: &FrameSpec, rng: &mut Rng, miss_p: f64) -> 
         target,
         control_state: 90,
         timing_ms: StageTimes::default(),
+        point_weight: 1.0,
     };
     Detected {
         det,

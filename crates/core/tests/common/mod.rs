@@ -30,3 +30,16 @@ pub fn cleargrasp_intrinsics() -> exograsp_core::Intrinsics {
         cy: 359.0,
     }
 }
+
+/// Intrinsics of the UOIS lab fixtures (`fixtures/uois_lab_tabletop/camera_params.json`).
+#[allow(dead_code)] // Not every test crate including this module uses it.
+pub fn uois_intrinsics() -> exograsp_core::Intrinsics {
+    exograsp_core::Intrinsics {
+        width: 640,
+        height: 480,
+        fx: 612.937,
+        fy: 613.173,
+        cx: 322.549,
+        cy: 248.158,
+    }
+}

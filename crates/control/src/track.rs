@@ -780,6 +780,24 @@ mod tests {
     }
 
     #[test]
+    fn cluster_size_counts_the_frames_point_weight() {
+        // Sampled at decimation 5 for a configured 6 each point counts 25/36: 30 points need 44.
+        let mut d = det(&[[0.0, 0.0, 500.0], [100.0, 0.0, 500.0]], &[0, 1]);
+        d.clusters[0].points = 43;
+        d.clusters[1].points = 44;
+        d.point_weight = 25.0 / 36.0;
+        let mut tr = Tracker::new(TrackerConfig::default());
+        tr.update(&d, 0.0);
+        assert_eq!(tr.tracks().len(), 1);
+        assert!(track_at(&tr, [100.0, 0.0, 500.0]).is_some());
+        // Each point counting once, both are tracked.
+        d.point_weight = 1.0;
+        let mut tr = Tracker::new(TrackerConfig::default());
+        tr.update(&d, 0.0);
+        assert_eq!(tr.tracks().len(), 2);
+    }
+
+    #[test]
     fn relabelled_clusters_keep_their_tracks() {
         let mut tr = Tracker::new(TrackerConfig::default());
         let mut ids: Option<Vec<u64>> = None;

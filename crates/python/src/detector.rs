@@ -671,6 +671,13 @@ impl PyDetection {
     fn clusters(&self) -> Vec<PyCluster> {
         self.detection.clusters.iter().map(cluster).collect()
     }
+    /// What one point of this frame counts for against ``target.min_cluster_points``:
+    /// (d / ``cloud.decimation``)² for a frame sampled at decimation d with
+    /// ``target.min_cluster_measure = "pixels"`` (the default), else 1.
+    #[getter]
+    fn point_weight(&self) -> f64 {
+        self.detection.point_weight
+    }
     /// The edges of G_t.
     #[getter]
     fn edges(&self) -> Vec<PyEdge> {

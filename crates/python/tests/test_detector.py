@@ -122,6 +122,7 @@ def test_the_detection_objects_say_what_the_json_says():
     j = d.to_dict()
     assert d.status == j["status"] and d.reason == j["reason"]
     assert d.n_points == j["points"] and d.control_state == j["control_state"]
+    assert d.point_weight == j["point_weight"] > 0
     assert d.plane.normal == tuple(j["plane"]["normal"]) and d.plane.d_mm == j["plane"]["d_mm"]
     assert d.plane.inliers == j["plane"]["inliers"]
     assert len(d.clusters) == len(j["clusters"]) > 1

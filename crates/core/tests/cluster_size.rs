@@ -1,5 +1,5 @@
 //! `target.min_cluster_measure`: with range-adaptive sampling the decimation changes from frame
-//! to frame (UOIS `image_0008` at 0.6–1 m is sampled at d = 5, a 1280 × 720 ClearGrasp frame at
+//! to frame (UOIS `image_0008` at 0.6–1 m is sampled at d = 4, a 1280 × 720 ClearGrasp frame at
 //! d = 7, for a configured 6). Counted in `pixels` (the default) the smallest target keeps its
 //! image area, `target.min_cluster_points` points of the configured decimation; counted in
 //! `points` it changes with d.

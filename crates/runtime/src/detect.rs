@@ -146,6 +146,7 @@ pub fn detection_json(frame: &str, d: &Detection) -> Value {
             "axis_distance_mm": t.axis_distance_mm,
         })),
         "control_state": d.control_state,
+        "point_weight": d.point_weight,
         "timing_ms": d.timing_ms,
     })
 }

@@ -1,30 +1,9 @@
 //! End-to-end runs of `exograsp eval` on tiny sets written by `exograsp sim`.
 
+mod cli;
+
+use cli::{exograsp, fails, ok};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn exograsp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exograsp"))
-        .args(args)
-        .output()
-        .expect("run exograsp")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn fails(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(2), "{o:?}");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Parameters for 160x120 frames (no decimation, smaller supports).
 const SMALL: [&str; 8] = [

@@ -2,31 +2,10 @@
 //! `exograsp sim scenes`: the ground truth as the prediction, a merged prediction, times from
 //! `timing.csv`, and bad folders.
 
+mod cli;
+
+use cli::{exograsp, fails, ok};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn exograsp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exograsp"))
-        .args(args)
-        .output()
-        .expect("run exograsp")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn fails(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(2), "{o:?}");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Scorer settings for 160x120 frames (the truth's target threshold follows decimation 1).
 const SMALL: [&str; 4] = ["--set", "cloud.decimation=1", "--min-object-px", "60"];

@@ -1,14 +1,11 @@
 //! End-to-end runs of `exograsp sim`.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod cli;
 
-fn exograsp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_exograsp"))
-        .args(args)
-        .output()
-        .expect("run exograsp")
-}
+use std::path::Path;
+use std::process::Output;
+
+use cli::exograsp;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -855,6 +855,26 @@ mod tests {
     }
 
     #[test]
+    fn the_random_layouts_wall_is_always_in_front_of_the_camera() {
+        // `--wall` without a layout: the wall stands 0.2–0.6 m beyond the table's far edge and
+        // the camera circles the objects; from behind the one-sided wall it would see through
+        // (seed 220 drew such a pose).
+        let cfg = SceneConfig {
+            wall: true,
+            ..SceneConfig::default()
+        };
+        for seed in 0..2000 {
+            let (s, pose) = generate_scene(&cfg, &mut Rng::new(seed)).unwrap();
+            let wall = s.wall_x_m.unwrap();
+            assert!(
+                pose.translation_m[0] < wall - crate::scene::CAMERA_WALL_CLEARANCE_M,
+                "seed {seed}: camera x {} behind the wall at {wall}",
+                pose.translation_m[0]
+            );
+        }
+    }
+
+    #[test]
     fn layouts_are_deterministic_and_seeded() {
         for layout in [Layout::Contact, Layout::Stack, Layout::Wall, Layout::Mixed] {
             let cfg = config(layout);

@@ -490,17 +490,18 @@ pub fn generate_scene(config: &SceneConfig, rng: &mut Rng) -> Result<(Scene, Pos
     Ok((scene, pose))
 }
 
-/// Draws a camera pose looking at a random object of the scene (or the table centre).
+/// Draws a camera pose looking at a random object of the scene (or the table centre), in front
+/// of the wall if the scene has one.
 pub fn draw_camera(scene: &Scene, camera: &CameraConfig, rng: &mut Rng) -> Result<Pose, SimError> {
-    draw_camera_in_front(scene, camera, false, rng)
+    draw_camera_in_front(scene, camera, scene.wall_x_m.is_some(), rng)
 }
 
 /// Least distance of the camera in front of the wall (`in_front_of_wall`), m.
 pub const CAMERA_WALL_CLEARANCE_M: f64 = 0.05;
 
-/// [`draw_camera`]; with `in_front_of_wall` (the layouts other than `random`), poses whose
-/// centre is not at least [`CAMERA_WALL_CLEARANCE_M`] in front of the wall are drawn again (the
-/// wall is one-sided: from behind it the camera would see through it).
+/// [`draw_camera`]; with `in_front_of_wall` (every scene with a wall), poses whose centre is not
+/// at least [`CAMERA_WALL_CLEARANCE_M`] in front of the wall are drawn again (the wall is
+/// one-sided: from behind it the camera would see through it).
 fn draw_camera_in_front(
     scene: &Scene,
     camera: &CameraConfig,

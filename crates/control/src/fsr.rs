@@ -402,8 +402,13 @@ mod tests {
 
     proptest! {
         #[test]
-        fn adc_force_round_trip(f in 0.05f64..20.0, esp in any::<bool>()) {
+        fn adc_force_round_trip(u in 0.0f64..1.0, esp in any::<bool>()) {
             let c = if esp { FsrConfig::paper_force_sensing_mode() } else { FsrConfig::paper_hardware_design() };
+            // Forces in 0.05–20 N that the converter reads inside its range (1 ..= max − 1),
+            // drawn in that range directly rather than rejected.
+            let f_lo = c.force_n_from_adc(1).max(0.05);
+            let f_hi = c.force_n_from_adc(c.adc.max_count() - 1).min(20.0);
+            let f = f_lo + u * (f_hi - f_lo);
             let adc = c.adc_from_force_n(f);
             prop_assume!(adc > 0 && adc < c.adc.max_count());
             let back = c.force_n_from_adc(adc);

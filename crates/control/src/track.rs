@@ -1033,19 +1033,30 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
-        /// 3–5 objects ≥ 120 mm apart, a camera moving with a common velocity plus tremor, cluster
+        /// 3–5 objects ≥ 125 mm apart, a camera moving with a common velocity plus tremor, cluster
         /// ids permuted every frame, dropped frames and missed clusters: every object keeps
         /// its track id whenever it is seen.
         #[test]
         fn ids_are_stable_under_relabelling_drops_and_misses(
-            objects in proptest::collection::vec((-250.0f64..250.0, -150.0f64..150.0, 350.0f64..800.0), 3..=5),
+            cells in proptest::sample::subsequence((0..24usize).collect::<Vec<_>>(), 3..=5),
+            jitter in proptest::collection::vec((-25.0f64..25.0, -25.0f64..25.0, -25.0f64..25.0), 5),
             vel in (-150.0f64..150.0, -80.0f64..80.0, -250.0f64..0.0),
             frames in proptest::collection::vec((any::<u64>(), 0u8..10, 0u8..20), 30),
         ) {
-            let ok = objects.iter().enumerate().all(|(i, a)| objects.iter().skip(i + 1).all(|b| {
-                ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2) + (a.2 - b.2).powi(2)).sqrt() > 120.0
-            }));
-            prop_assume!(ok);
+            // Distinct cells of a 4 × 2 × 3 lattice 175 mm apart, each jittered by up to 25 mm
+            // per axis: at least 125 mm apart, drawn directly rather than rejected.
+            let objects: Vec<(f64, f64, f64)> = cells
+                .iter()
+                .zip(&jitter)
+                .map(|(&c, j)| {
+                    let (ix, iy, iz) = (c % 4, (c / 4) % 2, c / 8);
+                    (
+                        -262.5 + 175.0 * ix as f64 + j.0,
+                        -87.5 + 175.0 * iy as f64 + j.1,
+                        400.0 + 175.0 * iz as f64 + j.2,
+                    )
+                })
+                .collect();
             let mut tr = Tracker::new(TrackerConfig::default());
             let mut ids: Vec<Option<u64>> = vec![None; objects.len()];
             for (k, (perm, drop, miss)) in frames.iter().enumerate() {

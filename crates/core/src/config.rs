@@ -333,10 +333,10 @@ impl Default for TargetConfig {
 pub struct SeparationConfig {
     /// Whether DBSCAN's clusters are split. Default on; off = the paper's clusters.
     pub enabled: bool,
-    /// Smallest fold angle of a concave crease, degrees (0° = a straight line). Default 25°:
-    /// the valley where a box stands on another is 90°, a bowl's inside folds ~30° over the
-    /// 40 mm chord (its inside is merged back as a cavity), sensor noise on a flat face a few
-    /// degrees.
+    /// Smallest fold angle of a concave crease, degrees (0° = a straight line). Default 60°:
+    /// the valley where a box stands on another is 90°, between two convex objects 60–120°; a
+    /// bowl's inside folds ~30° over the 40 mm chord (and is merged back as a cavity), sensor
+    /// noise on a flat face a few degrees.
     pub concavity_deg: f64,
     /// Half chord of the crease test, mm (the grid step is chosen per point from its depth).
     /// Default 20 mm, the DBSCAN ε.

@@ -433,4 +433,28 @@ fn separation_splits_touching_pairs_dbscan_joins() {
         on > off && on * 10 >= scored * 6,
         "split {on}/{scored} with separation, {off}/{scored} without"
     );
+    // A sweep's table gives each setting's pair separation rate.
+    let table = ok(&exograsp(&[
+        "eval",
+        "accuracy",
+        set.to_str().unwrap(),
+        "--sweep",
+        "separation.enabled=false,true",
+    ]));
+    let header = table
+        .lines()
+        .find(|l| l.starts_with("settings"))
+        .unwrap_or_else(|| panic!("{table}"));
+    assert!(header.ends_with("pairs split"), "{header}");
+    for (enabled, n) in [("false", off), ("true", on)] {
+        let line = table
+            .lines()
+            .find(|l| l.starts_with(&format!("separation.enabled={enabled} ")))
+            .unwrap_or_else(|| panic!("{table}"));
+        let rate: f64 = line.split_whitespace().last().unwrap().parse().unwrap();
+        assert!(
+            (rate - n as f64 / scored as f64).abs() < 6e-4,
+            "{line}: {n}/{scored}"
+        );
+    }
 }

@@ -225,18 +225,42 @@ fn touching_table(out: &mut String, t: &crate::touching::TouchingReport) {
     }
 }
 
-/// One line per configuration of a sweep: `(label, report)`.
+/// The pair separation rate of a touching report: its `all` row, else its one kind's.
+fn separation_rate(t: &crate::touching::TouchingReport) -> Option<f64> {
+    t.pairs
+        .iter()
+        .find(|p| p.kind == "all")
+        .or(t.pairs.first())
+        .and_then(|p| p.separation_rate)
+}
+
+/// One line per configuration of a sweep: `(label, report)`. When the sets have touching or
+/// stacked pairs (`sim scenes --layout …`) the lines add the pair separation rate (`pairs
+/// split`) and, with objects against a wall, their recall (`wall rec`).
 pub fn sweep_table(runs: &[(String, &AccuracyReport)]) -> String {
     let w = runs.iter().map(|r| r.0.len()).max().unwrap_or(0).max(8);
+    let pairs = runs
+        .iter()
+        .any(|r| r.1.touching.as_ref().is_some_and(|t| !t.pairs.is_empty()));
+    let wall = runs
+        .iter()
+        .any(|r| r.1.touching.as_ref().is_some_and(|t| t.wall.is_some()));
     let mut out = String::new();
-    let _ = writeln!(
+    let _ = write!(
         out,
         "{:<w$}  {:>7}  {:>8}  {:>8}  {:>6}  {:>4}  {:>5}  {:>8}",
         "settings", "frames", "tgt acc", "plane", "recall", "over", "under", "mean ms"
     );
+    if pairs {
+        let _ = write!(out, "  {:>11}", "pairs split");
+    }
+    if wall {
+        let _ = write!(out, "  {:>8}", "wall rec");
+    }
+    out.push('\n');
     for (label, r) in runs {
         let s = &r.summary;
-        let _ = writeln!(
+        let _ = write!(
             out,
             "{:<w$}  {:>7}  {:>8}  {:>8}  {:>6}  {:>4}  {:>5}  {:>8}",
             label,
@@ -248,6 +272,19 @@ pub fn sweep_table(runs: &[(String, &AccuracyReport)]) -> String {
             s.under_segmenting_clusters,
             f1(r.timing.mean_ms)
         );
+        if pairs {
+            let rate = r.touching.as_ref().and_then(separation_rate);
+            let _ = write!(out, "  {:>11}", f3(rate));
+        }
+        if wall {
+            let rec = r
+                .touching
+                .as_ref()
+                .and_then(|t| t.wall.as_ref())
+                .and_then(|w| w.recall);
+            let _ = write!(out, "  {:>8}", f3(rec));
+        }
+        out.push('\n');
     }
     out
 }

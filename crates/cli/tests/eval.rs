@@ -434,6 +434,57 @@ fn separation_splits_touching_pairs_dbscan_joins() {
         "split {on}/{scored} with separation, {off}/{scored} without"
     );
     // A sweep's table gives each setting's pair separation rate.
+    let (header, rates) = separation_sweep(&set);
+    assert!(header.ends_with("pairs split"), "{header}");
+    for (rate, n) in rates.into_iter().zip([off, on]) {
+        assert!(
+            (rate - n as f64 / scored as f64).abs() < 6e-4,
+            "{rate}: {n}/{scored}"
+        );
+    }
+}
+
+#[test]
+fn a_sweep_on_a_wall_set_gives_the_wall_objects_recall() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = tmp.path().join("wall");
+    ok(&exograsp(&[
+        "sim",
+        "scenes",
+        "--out",
+        set.to_str().unwrap(),
+        "--layout",
+        "wall",
+        "--count",
+        "6",
+        "--seed",
+        "7",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&[
+        "eval",
+        "accuracy",
+        set.to_str().unwrap(),
+        "--format",
+        "json",
+    ])))
+    .unwrap();
+    let wall = &v["runs"][0]["sets"][0]["report"]["touching"]["wall"];
+    let recall = wall["recall"].as_f64().unwrap_or_else(|| panic!("{wall}"));
+    let (header, recalls) = separation_sweep(&set);
+    // The wall layout has no touching pairs: only the wall column is added.
+    assert!(
+        header.ends_with("wall rec") && !header.contains("pairs split"),
+        "{header}"
+    );
+    assert!(
+        (recalls[1] - recall).abs() < 6e-4,
+        "{recalls:?} vs {recall}"
+    );
+}
+
+/// The `--sweep separation.enabled=false,true` table of `set`: its header line and the last
+/// column of each setting's line.
+fn separation_sweep(set: &Path) -> (String, [f64; 2]) {
     let table = ok(&exograsp(&[
         "eval",
         "accuracy",
@@ -441,20 +492,19 @@ fn separation_splits_touching_pairs_dbscan_joins() {
         "--sweep",
         "separation.enabled=false,true",
     ]));
-    let header = table
-        .lines()
-        .find(|l| l.starts_with("settings"))
-        .unwrap_or_else(|| panic!("{table}"));
-    assert!(header.ends_with("pairs split"), "{header}");
-    for (enabled, n) in [("false", off), ("true", on)] {
-        let line = table
+    let line = |start: &str| {
+        table
             .lines()
-            .find(|l| l.starts_with(&format!("separation.enabled={enabled} ")))
-            .unwrap_or_else(|| panic!("{table}"));
-        let rate: f64 = line.split_whitespace().last().unwrap().parse().unwrap();
-        assert!(
-            (rate - n as f64 / scored as f64).abs() < 6e-4,
-            "{line}: {n}/{scored}"
-        );
-    }
+            .find(|l| l.starts_with(start))
+            .unwrap_or_else(|| panic!("no `{start}` line in\n{table}"))
+            .to_string()
+    };
+    let last = |l: String| -> f64 { l.split_whitespace().last().unwrap().parse().unwrap() };
+    (
+        line("settings"),
+        [
+            last(line("separation.enabled=false ")),
+            last(line("separation.enabled=true ")),
+        ],
+    )
 }

@@ -184,6 +184,9 @@ pub struct Track {
     pub max_extent_mm: f64,
     /// Points of the last associated cluster.
     pub points: usize,
+    /// The [`Detection::point_weight`] of that cluster's frame (its size in points of the
+    /// configured decimation is `points × point_weight`).
+    pub point_weight: f64,
     /// Frames with an associated cluster.
     pub hits: u32,
     /// Consecutive frames without one.
@@ -440,7 +443,11 @@ impl Tracker {
                 // So is the first and the last frame in which the cluster holds a merged track.
                 let resegmented = hosted[ci] != t.hosting
                     || !similar(extent, t.max_extent_mm, SEGMENT_EXTENT_RATIO)
-                    || !similar(c.points as f64, t.points as f64, SEGMENT_POINTS_RATIO);
+                    || !similar(
+                        c.points as f64 * det.point_weight,
+                        t.points as f64 * t.point_weight,
+                        SEGMENT_POINTS_RATIO,
+                    );
                 // The velocity is measured only between two clean views of the object.
                 let last_seen = t.history.iter().rev().find(|s| s.seen && !s.segmented);
                 let last_was_clean = t
@@ -464,6 +471,7 @@ impl Tracker {
                 t.cluster_id = Some(c.id);
                 t.max_extent_mm = extent;
                 t.points = c.points;
+                t.point_weight = det.point_weight;
                 t.hits = t.hits.saturating_add(1);
                 t.merged_into = None;
                 t.seen_at(now_s, self.cfg.history_s, resegmented);
@@ -530,6 +538,7 @@ impl Tracker {
                 velocity_mm_per_s: [0.0; 3],
                 max_extent_mm: c.extent_mm.iter().copied().fold(0.0, f64::max),
                 points: c.points,
+                point_weight: det.point_weight,
                 hits: 1,
                 misses: 0,
                 born_s: now_s,
@@ -795,6 +804,25 @@ mod tests {
         let mut tr = Tracker::new(TrackerConfig::default());
         tr.update(&d, 0.0);
         assert_eq!(tr.tracks().len(), 2);
+    }
+
+    #[test]
+    fn a_new_decimation_is_not_a_resegmentation() {
+        // The same object sampled at decimation 6 (300 points) and then 4 (675 points, each
+        // counting 4/9): the same size, a clean view; 675 points at the same weight are not.
+        let mut d = det(&[[0.0, 0.0, 500.0]], &[0]);
+        d.clusters[0].points = 300;
+        let mut tr = Tracker::new(TrackerConfig::default());
+        tr.update(&d, 0.0);
+        d.clusters[0].points = 675;
+        d.clusters[0].centroid_mm = [5.0, 0.0, 495.0];
+        let mut same = d.clone();
+        same.point_weight = 4.0 / 9.0;
+        let mut a = tr.clone();
+        a.update(&same, 0.1);
+        assert!(!a.tracks()[0].segmented);
+        tr.update(&d, 0.1);
+        assert!(tr.tracks()[0].segmented);
     }
 
     #[test]

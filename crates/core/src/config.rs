@@ -210,7 +210,7 @@ pub struct PlaneConfig {
     /// above the support beyond which a rejected plane is background). Default 300.
     pub stand_height_mm: f64,
     /// A plane holds objects when at least this many points stand on it. Default 30 (the
-    /// smallest target, `target.min_cluster_points`).
+    /// smallest target's `target.min_cluster_points`, counted in the frame's own points).
     pub min_standing_points: usize,
 }
 
@@ -295,7 +295,8 @@ pub enum ClusterMeasure {
     /// Points at the configured `cloud.decimation`: when range-adaptive sampling picks another
     /// decimation d for a frame, each of its points stands for (d / `cloud.decimation`)² of
     /// them, so the smallest target keeps the same image area (30 × 6² = 1080 px by default)
-    /// whatever the sampling.
+    /// whatever the sampling. With voxels (`cloud.voxel_mm` > 0) a point is a voxel and counts
+    /// once.
     Pixels,
     /// Points of the frame as sampled: the minimum area grows when the frame is sampled
     /// coarser and shrinks when finer.
@@ -566,6 +567,7 @@ impl DetectConfig {
                 "separation.enabled=false",
                 "dbscan.range_adaptive_mu=false",
                 "target.min_cluster_points=1",
+                "target.min_cluster_measure=\"points\"",
                 "min_valid_points=3",
             ]),
             "exact" => Ok(&["cloud.decimation=1"]),
@@ -900,6 +902,7 @@ mod tests {
             ),
             (3, 1, 3)
         );
+        assert_eq!(c.target.min_cluster_measure, ClusterMeasure::Points);
         assert!(DetectConfig::preset_overrides("default")
             .unwrap()
             .is_empty());

@@ -227,11 +227,12 @@ impl Detector {
             target: None,
             control_state: crate::target::STOP,
             timing_ms: times,
+            // With voxels a point is a voxel's centroid, not a block: each counts once.
             point_weight: match cfg.target.min_cluster_measure {
-                ClusterMeasure::Pixels => {
+                ClusterMeasure::Pixels if cfg.cloud.voxel_mm == 0.0 => {
                     (f64::from(decimation) / f64::from(cfg.cloud.decimation.max(1))).powi(2)
                 }
-                ClusterMeasure::Points => 1.0,
+                _ => 1.0,
             },
         };
         if n < cfg.min_valid_points {

@@ -123,7 +123,8 @@ mod tests {
             }
             let exact = percentile(&v, p).unwrap();
             let approx = q.quantile(p).unwrap();
-            proptest::prop_assert!((approx / exact - 1.0).abs() <= 1.2e-3, "{approx} vs {exact}");
+            // Half a bucket: √1.001 − 1 ≈ 5.0e-4.
+            proptest::prop_assert!((approx / exact - 1.0).abs() <= 5.1e-4, "{approx} vs {exact}");
             proptest::prop_assert_eq!(q.quantile(1.0), percentile(&v, 1.0));
             proptest::prop_assert_eq!(q.len(), v.len() as u64);
         }

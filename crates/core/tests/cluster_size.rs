@@ -1,6 +1,6 @@
 //! `target.min_cluster_measure`: with range-adaptive sampling the decimation changes from frame
-//! to frame (UOIS `image_0008` at 0.6–1 m is sampled at d = 4, a 1280 × 720 ClearGrasp frame at
-//! d = 7, for a configured 6). Counted in `pixels` (the default) the smallest target keeps its
+//! to frame (UOIS `image_0008`, median depth ≈ 1 m, is sampled at d = 4, a 1280 × 720 ClearGrasp
+//! frame at d = 7, for a configured 6). Counted in `pixels` (the default) the smallest target keeps its
 //! image area, `target.min_cluster_points` points of the configured decimation; counted in
 //! `points` it changes with d.
 
@@ -21,6 +21,8 @@ fn the_smallest_target_keeps_its_image_area_whatever_the_decimation() {
             common::cleargrasp_intrinsics(),
         ),
     ];
+    // Clusters the two measures judge differently (over both frames).
+    let mut differ = 0;
     for (depth, intr) in &cases {
         let cfg = DetectConfig::default();
         let mut det = Detector::new(cfg.clone()).unwrap();
@@ -44,6 +46,7 @@ fn the_smallest_target_keeps_its_image_area_whatever_the_decimation() {
         );
         for c in &r.clusters {
             assert_eq!(r.has_size(c, 30), c.points >= min, "{} points", c.points);
+            differ += usize::from(r.has_size(c, 30) != (c.points >= 30));
         }
         // Counted in points, each point counts once.
         let mut points = cfg.clone();
@@ -52,6 +55,10 @@ fn the_smallest_target_keeps_its_image_area_whatever_the_decimation() {
         let r = det.detect(depth, intr, &mut NoClock).unwrap();
         assert_eq!(r.point_weight, 1.0);
     }
+    assert!(
+        differ > 0,
+        "no cluster between the two minimums: the case tests nothing"
+    );
 }
 
 #[test]

@@ -61,7 +61,7 @@ pub struct FrameRecord {
     /// The scored configuration's `target.min_cluster_points` in this frame's points (each
     /// point counting the detection's `point_weight`): fewer cloud points on an object and the
     /// detector cannot pick it.
-    pub min_cluster_points: usize,
+    pub min_target_points: usize,
     /// Pairs of objects in contact or stacked (by index), from the ground truth.
     pub pairs: Vec<TruthPair>,
     /// Objects against the wall (by index).
@@ -228,9 +228,11 @@ pub struct FrameRow {
     /// Outcome.
     pub outcome: TargetOutcome,
     /// Points of the detector's cloud on the true target's pixels (after decimation); below
-    /// `target.min_cluster_points` the detector cannot pick it, whatever its segmentation.
+    /// the frame's minimum (`FrameRecord::min_target_points`) the detector cannot pick it,
+    /// whatever its segmentation.
     pub true_target_cloud_points: Option<usize>,
-    /// Whether the true target has at least `target.min_cluster_points` cloud points.
+    /// Whether the true target has at least the frame's minimum of cloud points
+    /// (`target.min_cluster_points` in this frame's points).
     pub true_target_pickable: Option<bool>,
     /// Plane IoU.
     pub plane_iou: Option<f64>,
@@ -403,7 +405,7 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             margin_mm,
             outcome: s.target.outcome,
             true_target_cloud_points,
-            true_target_pickable: true_target_cloud_points.map(|n| n >= r.min_cluster_points),
+            true_target_pickable: true_target_cloud_points.map(|n| n >= r.min_target_points),
             plane_iou: s.plane_iou,
             objects_evaluated: f_eval,
             objects_recalled: f_rec,
@@ -537,7 +539,7 @@ mod tests {
                 .collect(),
             // Object j has 20 + 10·j cloud points; 30 are needed.
             cloud_points: (0..names.len()).map(|j| 20 + 10 * j).collect(),
-            min_cluster_points: 30,
+            min_target_points: 30,
             pairs: Vec::new(),
             wall_objects: Vec::new(),
         }

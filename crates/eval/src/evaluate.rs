@@ -57,7 +57,7 @@ fn detect_and_score(
             &det.cloud().pixel,
         ),
         // In this frame's points: each counts `point_weight` against the minimum.
-        min_cluster_points: (det.config().target.min_cluster_points as f64 / d.point_weight - 1e-9)
+        min_target_points: (det.config().target.min_cluster_points as f64 / d.point_weight - 1e-9)
             .ceil()
             .max(0.0) as usize,
         pairs: frame.pairs.clone(),

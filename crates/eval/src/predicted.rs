@@ -163,7 +163,7 @@ pub fn score_predicted_frame(
         score,
         rule_distance_mm: frame.rule_distances_mm(detector.target.rule),
         cloud_points: Vec::new(),
-        min_cluster_points: detector.target.min_cluster_points,
+        min_target_points: detector.target.min_cluster_points,
         pairs: frame.pairs.clone(),
         wall_objects: frame.wall_objects.clone(),
     })

@@ -174,7 +174,8 @@ pub fn accuracy_table(r: &AccuracyReport, max_failures: usize) -> String {
                 let _ = writeln!(
                     out,
                     "  {:<24} (the true target has {n} points in the decimated cloud, fewer than \
-                     target.min_cluster_points: the detector cannot pick it)",
+                     target.min_cluster_points at this frame's decimation: the detector cannot \
+                     pick it)",
                     ""
                 );
             }

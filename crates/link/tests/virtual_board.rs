@@ -237,5 +237,11 @@ fn reconnects_after_the_port_comes_back() {
     ));
     wait_for("a heartbeat", Duration::from_secs(1), || link.arm().is_ok());
     link.send_servo(120).unwrap();
-    assert_eq!(second.snapshot().servo_target, 120);
+    // The board acks while it reads the command and publishes its status after the step that
+    // follows: wait for that step rather than race it.
+    wait_for(
+        "the board to take the command",
+        Duration::from_secs(1),
+        || second.snapshot().servo_target == 120,
+    );
 }

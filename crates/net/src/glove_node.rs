@@ -43,7 +43,12 @@ pub struct NodeReport {
     /// Servo commands the board refused for its rate limit.
     pub rate_limited: u64,
     /// Frame → node latencies, ms, one per new frame seen in the commands (constant memory).
+    /// The camera node's clock stamps the frame and this node's clock the arrival, so across
+    /// machines the figure is only as good as their clock synchronisation.
     pub frame_to_node_ms: Quantiles,
+    /// Latencies that came out negative (the camera node's clock ahead of this node's), left
+    /// out of `frame_to_node_ms`.
+    pub negative_latencies: u64,
 }
 
 #[derive(Default)]
@@ -82,7 +87,11 @@ pub fn run_glove_node(
                     if c.frame_published_ns > s.last_frame_ns {
                         s.last_frame_ns = c.frame_published_ns;
                         let ms = (now_unix_ns() - c.frame_published_ns) as f64 / 1e6;
-                        s.report.frame_to_node_ms.push(ms);
+                        if ms < 0.0 {
+                            s.report.negative_latencies += 1;
+                        } else {
+                            s.report.frame_to_node_ms.push(ms);
+                        }
                     }
                     s.last_command = Some((c, Instant::now()));
                     s.pending.push(c);

@@ -134,7 +134,9 @@ pub struct GloveArgs {
     /// Key expression of the glove's topics.
     #[arg(long, default_value = exograsp_runtime::actuator::DEFAULT_ZENOH_GLOVE_KEY)]
     pub key: String,
-    /// Print the frame → node latencies (p50, p99) in the summary line.
+    /// Print the frame → node latencies (p50, p99) in the summary line: the camera node's clock
+    /// against this node's (across machines, only as good as their synchronisation; negative
+    /// ones are counted apart).
     #[arg(long)]
     pub latency: bool,
     /// The network.
@@ -285,6 +287,7 @@ fn glove(a: GloveArgs) -> anyhow::Result<ExitCode> {
             "n": lat.len(),
             "p50": lat.quantile(0.5),
             "p99": lat.quantile(0.99),
+            "negative": report.negative_latencies,
         });
     }
     println!("{out}");

@@ -548,8 +548,8 @@ impl Detector {
                 String::new()
             } else {
                 format!(
-                    " ({:.0} at this frame's decimation {})",
-                    (cfg.target.min_cluster_points as f64 / det.point_weight).ceil(),
+                    " ({} at this frame's decimation {})",
+                    crate::target::min_points_at(cfg.target.min_cluster_points, det.point_weight),
                     self.cloud.decimation()
                 )
             };

@@ -9,8 +9,14 @@ pub const STOP: u8 = 90;
 /// Whether `cluster` has at least `min_points` points, each counting `point_weight` (see
 /// [`crate::Detection::point_weight`]).
 pub fn has_size(cluster: &Cluster, min_points: usize, point_weight: f64) -> bool {
-    // The tolerance keeps exact products (120 points × 0.25 = 30) on the right side.
-    cluster.points as f64 * point_weight >= min_points as f64 - 1e-9
+    cluster.points >= min_points_at(min_points, point_weight)
+}
+
+/// `min_points` in the points of a frame whose points each count `point_weight`:
+/// ⌈min_points / point_weight⌉, the fewest that [`has_size`] accepts.
+pub fn min_points_at(min_points: usize, point_weight: f64) -> usize {
+    // The tolerance keeps exact quotients (30 / 0.25 = 120) from rounding up.
+    (min_points as f64 / point_weight - 1e-9).ceil().max(0.0) as usize
 }
 
 /// Eq. 14: the node of G_t chosen as target, among clusters with at least
@@ -113,6 +119,14 @@ mod tests {
         // Decimation 3: exactly 120 points are enough, 119 are not.
         assert!(has_size(&cluster(0, 120, [0.0; 3]), 30, 0.25));
         assert!(!has_size(&cluster(0, 119, [0.0; 3]), 30, 0.25));
+        // Against exact integer arithmetic (n · d² ≥ m · 6²) for every decimation and minimum.
+        for d in 1..=19usize {
+            let w = (d as f64 / 6.0).powi(2);
+            for m in 1..=300usize {
+                let exact = (m * 36).div_ceil(d * d);
+                assert_eq!(min_points_at(m, w), exact, "d {d}, m {m}");
+            }
+        }
         // Decimation 7 for 1280 × 720: 23 points are enough.
         assert!(has_size(&cluster(0, 23, [0.0; 3]), 30, 49.0 / 36.0));
         assert!(!has_size(&cluster(0, 22, [0.0; 3]), 30, 49.0 / 36.0));

@@ -57,9 +57,10 @@ fn detect_and_score(
             &det.cloud().pixel,
         ),
         // In this frame's points: each counts `point_weight` against the minimum.
-        min_target_points: (det.config().target.min_cluster_points as f64 / d.point_weight - 1e-9)
-            .ceil()
-            .max(0.0) as usize,
+        min_target_points: exograsp_core::target::min_points_at(
+            det.config().target.min_cluster_points,
+            d.point_weight,
+        ),
         pairs: frame.pairs.clone(),
         wall_objects: frame.wall_objects.clone(),
     })

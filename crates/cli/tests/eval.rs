@@ -2,7 +2,7 @@
 
 mod cli;
 
-use cli::{exograsp, fails, ok};
+use cli::{exograsp, fails, ok, ok_json, sim, sim_small};
 use std::path::Path;
 
 /// Parameters for 160x120 frames (no decimation, smaller supports).
@@ -18,22 +18,7 @@ const SMALL: [&str; 8] = [
 ];
 
 fn scenes(out: &Path, count: &str) {
-    ok(&exograsp(&[
-        "sim",
-        "scenes",
-        "--out",
-        out.to_str().unwrap(),
-        "--count",
-        count,
-        "--seed",
-        "2",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--min-visible-px",
-        "60",
-    ]));
+    sim_small(out, &["scenes", "--count", count, "--seed", "2"]);
 }
 
 #[test]
@@ -85,7 +70,7 @@ fn accuracy_table_json_and_sweep() {
         "dbscan.mu=5,10",
     ];
     sweep.extend(SMALL);
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&sweep))).unwrap();
+    let v = ok_json(&exograsp(&sweep));
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
     assert_eq!(runs[0]["config"]["dbscan"]["mu"], 5);
@@ -108,24 +93,12 @@ fn accuracy_table_json_and_sweep() {
 fn rsr_on_a_short_approach() {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("approach");
-    ok(&exograsp(&[
-        "sim",
-        "approach",
-        "--out",
-        set.to_str().unwrap(),
-        "--object",
-        "cup",
-        "--frames",
-        "4",
-        "--seed",
-        "4",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--min-visible-px",
-        "60",
-    ]));
+    sim_small(
+        &set,
+        &[
+            "approach", "--object", "cup", "--frames", "4", "--seed", "4",
+        ],
+    );
     let mut args = vec![
         "eval",
         "rsr",
@@ -138,7 +111,7 @@ fn rsr_on_a_short_approach() {
         "json",
     ];
     args.extend(SMALL);
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    let v = ok_json(&exograsp(&args));
     let r = &v["runs"][0]["report"];
     assert_eq!(r["keyframe_indices"], serde_json::json!([0, 2]));
     assert_eq!(r["all"]["keyframes"], 2);
@@ -218,12 +191,14 @@ fn wrong_input_is_a_clear_error() {
 fn generate_and_score(sim_args: &[&str], eval: &str) -> serde_json::Value {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("set");
-    let set = set.to_str().unwrap();
-    let mut args = vec!["sim"];
-    args.extend_from_slice(sim_args);
-    args.extend_from_slice(&["--out", set]);
-    ok(&exograsp(&args));
-    serde_json::from_str(&ok(&exograsp(&["eval", eval, set, "--format", "json"]))).unwrap()
+    sim(&set, sim_args);
+    ok_json(&exograsp(&[
+        "eval",
+        eval,
+        set.to_str().unwrap(),
+        "--format",
+        "json",
+    ]))
 }
 
 /// The first 100 scenes of the target-accuracy benchmark set (`scripts/eval/benchmark.sh`:
@@ -281,28 +256,22 @@ fn rsr_slice_scores_with_the_defaults() {
 fn accuracy_reports_touching_pairs() {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("mixed");
-    ok(&exograsp(&[
-        "sim",
-        "scenes",
-        "--out",
-        set.to_str().unwrap(),
-        "--layout",
-        "mixed",
-        "--contact-pairs",
-        "2",
-        "--max-objects",
-        "7",
-        "--count",
-        "4",
-        "--seed",
-        "12",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--min-visible-px",
-        "60",
-    ]));
+    sim_small(
+        &set,
+        &[
+            "scenes",
+            "--layout",
+            "mixed",
+            "--contact-pairs",
+            "2",
+            "--max-objects",
+            "7",
+            "--count",
+            "4",
+            "--seed",
+            "12",
+        ],
+    );
     // The pairs and wall objects of the ground truth, read from the files.
     let (mut contact, mut stack, mut wall) = (0, 0, 0);
     for i in 0..4 {
@@ -328,7 +297,7 @@ fn accuracy_reports_touching_pairs() {
         "json",
     ];
     args.extend(SMALL);
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    let v = ok_json(&exograsp(&args));
     let report = &v["runs"][0]["sets"][0]["report"];
     let rows = report["touching"]["pairs"].as_array().unwrap();
     let kinds: Vec<&str> = rows.iter().map(|r| r["kind"].as_str().unwrap()).collect();
@@ -383,7 +352,7 @@ fn accuracy_reports_touching_pairs() {
         "json",
     ];
     args.extend(SMALL);
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    let v = ok_json(&exograsp(&args));
     assert!(v["runs"][0]["sets"][0]["report"].get("touching").is_none());
 }
 
@@ -393,22 +362,22 @@ fn accuracy_reports_touching_pairs() {
 fn separation_splits_touching_pairs_dbscan_joins() {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("contact");
-    ok(&exograsp(&[
-        "sim",
-        "scenes",
-        "--out",
-        set.to_str().unwrap(),
-        "--layout",
-        "contact",
-        "--contact-pairs",
-        "2",
-        "--count",
-        "16",
-        "--seed",
-        "31",
-    ]));
+    sim(
+        &set,
+        &[
+            "scenes",
+            "--layout",
+            "contact",
+            "--contact-pairs",
+            "2",
+            "--count",
+            "16",
+            "--seed",
+            "31",
+        ],
+    );
     let split = |enabled: &str| {
-        let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&[
+        let v = ok_json(&exograsp(&[
             "eval",
             "accuracy",
             set.to_str().unwrap(),
@@ -416,8 +385,7 @@ fn separation_splits_touching_pairs_dbscan_joins() {
             &format!("separation.enabled={enabled}"),
             "--format",
             "json",
-        ])))
-        .unwrap();
+        ]));
         let row = &v["runs"][0]["sets"][0]["report"]["touching"]["pairs"][0];
         assert_eq!(row["kind"], "contact");
         (
@@ -448,26 +416,17 @@ fn separation_splits_touching_pairs_dbscan_joins() {
 fn a_sweep_on_a_wall_set_gives_the_wall_objects_recall() {
     let tmp = tempfile::tempdir().unwrap();
     let set = tmp.path().join("wall");
-    ok(&exograsp(&[
-        "sim",
-        "scenes",
-        "--out",
-        set.to_str().unwrap(),
-        "--layout",
-        "wall",
-        "--count",
-        "6",
-        "--seed",
-        "7",
-    ]));
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&[
+    sim(
+        &set,
+        &["scenes", "--layout", "wall", "--count", "6", "--seed", "7"],
+    );
+    let v = ok_json(&exograsp(&[
         "eval",
         "accuracy",
         set.to_str().unwrap(),
         "--format",
         "json",
-    ])))
-    .unwrap();
+    ]));
     let wall = &v["runs"][0]["sets"][0]["report"]["touching"]["wall"];
     let recall = wall["recall"].as_f64().unwrap_or_else(|| panic!("{wall}"));
     let (header, recalls) = separation_sweep(&set);

@@ -4,29 +4,14 @@
 
 mod cli;
 
-use cli::{exograsp, fails, ok};
+use cli::{exograsp, fails, ok, ok_json, sim_small};
 use std::path::Path;
 
 /// Scorer settings for 160x120 frames (the truth's target threshold follows decimation 1).
 const SMALL: [&str; 4] = ["--set", "cloud.decimation=1", "--min-object-px", "60"];
 
 fn scenes(out: &Path) {
-    ok(&exograsp(&[
-        "sim",
-        "scenes",
-        "--out",
-        out.to_str().unwrap(),
-        "--count",
-        "6",
-        "--seed",
-        "2",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--min-visible-px",
-        "60",
-    ]));
+    sim_small(out, &["scenes", "--count", "6", "--seed", "2"]);
 }
 
 fn summary(set: &Path, pred: &Path) -> serde_json::Value {
@@ -40,7 +25,7 @@ fn summary(set: &Path, pred: &Path) -> serde_json::Value {
         "json",
     ];
     args.extend(SMALL);
-    let v: serde_json::Value = serde_json::from_str(&ok(&exograsp(&args))).unwrap();
+    let v = ok_json(&exograsp(&args));
     assert_eq!(v["predicted_labels"][0], pred.to_str().unwrap());
     v["runs"][0]["sets"][0]["report"].clone()
 }

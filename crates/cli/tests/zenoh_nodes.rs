@@ -317,6 +317,20 @@ fn board_events(mcu: &Proc) -> Vec<Value> {
         .collect()
 }
 
+/// Waits (up to `LONG`) until the board's newest event says open, closure 0.
+fn wait_board_open(mcu: &Proc) {
+    let deadline = Instant::now() + LONG;
+    loop {
+        let ev = board_events(mcu);
+        let last = ev.last().cloned().unwrap_or_default();
+        if has_flag(&last, "open") && last["closure_permille"].as_u64() == Some(0) {
+            return;
+        }
+        assert!(Instant::now() < deadline, "the board is not open: {last}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 fn has_flag(e: &Value, flag: &str) -> bool {
     e["flags"]
         .as_array()
@@ -936,16 +950,7 @@ fn the_network_endpoint_closed_mid_close_opens_the_glove_and_recovers_after_a_re
         assert!(Instant::now() < deadline, "{}", g.glove.stderr());
         std::thread::sleep(Duration::from_millis(50));
     }
-    let deadline = Instant::now() + LONG;
-    loop {
-        let ev = board_events(&g.mcu);
-        let last = ev.last().cloned().unwrap_or_default();
-        if has_flag(&last, "open") && last["closure_permille"].as_u64() == Some(0) {
-            break;
-        }
-        assert!(Instant::now() < deadline, "the board is not open: {last}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_board_open(&g.mcu);
     let log = poll_log(&g.log, "the heartbeat fault", LONG, &[], |l| {
         faults_after(l, t_cut)
             .iter()
@@ -1052,16 +1057,7 @@ fn glove_node_killed_mid_close_opens_the_glove_and_recovers_after_a_rearm() {
         .iter()
         .any(|m| m.2 == "releasing" && m.0 >= t_fault && m.0 < t_fault + 0.2));
     // The board's own watchdog opens the glove (no serial heartbeats from a dead node).
-    let deadline = Instant::now() + LONG;
-    loop {
-        let ev = board_events(&g.mcu);
-        let last = ev.last().cloned().unwrap_or_default();
-        if has_flag(&last, "open") && last["closure_permille"].as_u64() == Some(0) {
-            break;
-        }
-        assert!(Instant::now() < deadline, "the board is not open: {last}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_board_open(&g.mcu);
     // A new glove node on the same board and endpoint; the host re-arms it explicitly.
     let glove2 = glove_node(dir.path(), "glove2", &g.pty, &["--listen", &ep(p.1)]);
     let t_rearm = {

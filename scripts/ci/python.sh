@@ -48,7 +48,9 @@ python3 -m venv --clear "$dir/venv-test"
 "$dir/venv-test/bin/pip" install -q --disable-pip-version-check "$wheel" pytest
 
 echo "== python: the exograsp CLI to compare with"
-CARGO_TARGET_DIR="$workspace_target" cargo build -p exograsp --quiet
+# The test profile: the binary `cargo test --workspace` already built (same profile, same
+# features), so nothing is compiled again.
+CARGO_TARGET_DIR="$workspace_target" cargo build -p exograsp --profile test --quiet
 export EXOGRASP_BIN="$workspace_target/debug/exograsp"
 
 echo "== python: pytest"

@@ -350,8 +350,8 @@ pub struct SeparationConfig {
     pub min_segment_points: usize,
     /// Widen every crease by one grid cell, closing the cut where a valley bends round a
     /// corner (a low box against a taller, wider one). Default off: on mOSD learn it raises
-    /// instance recall 0.902 → 0.938, but it also cuts the simulator's pear (two spheres, a
-    /// sharp 120° valley at the neck) in two, 0.970 → 0.960 target accuracy on the seed-2 set.
+    /// instance recall 0.902 → 0.938 and leaves the synthetic sets as they are, but it cuts a
+    /// mug into rim, body and handle (the PCL mug frame).
     pub dilate: bool,
 }
 

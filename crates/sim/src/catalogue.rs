@@ -15,6 +15,9 @@ use serde::{Deserialize, Serialize};
 use crate::error::SimError;
 use crate::geometry::{Pose, Rot3, Shape, Vec3};
 
+/// Spheres of the pear's shape ([`ObjectShape::Pear`]), the lower and the upper included.
+pub const PEAR_SPHERES: usize = 5;
+
 /// Grasp class of the paper (Section II-A, after Calli et al.).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -55,7 +58,12 @@ pub enum ObjectShape {
         /// Vertical axis, mm.
         height_mm: f64,
     },
-    /// A pear: a lower sphere with a smaller upper sphere, union of the two.
+    /// A pear: a lower sphere of the full diameter tapering to an upper sphere of the neck
+    /// diameter through [`PEAR_SPHERES`] spheres in all, their centres evenly spaced on the axis
+    /// and their radii linear between the two. Adjacent spheres meet at a fold of about 30° at most,
+    /// the gentle waist of a real pear; two spheres alone meet at a 122° valley, which makes
+    /// any convexity-based segmentation (LCCP's, this project's separation stage) see two
+    /// stacked balls — no real pear has that crease.
     Pear {
         /// Largest diameter (of the lower sphere), mm.
         diameter_mm: f64,
@@ -146,7 +154,7 @@ pub const CATALOGUE: [ObjectSpec; 15] = [
             height_mm: 100.0,
             neck_diameter_mm: 40.0,
         },
-        size_source: "YCB 016_pear, 66.2 x 100 mm (neck diameter 40 mm assumed)",
+        size_source: "YCB 016_pear, 66.2 x 100 mm (neck diameter 40 mm and the taper assumed)",
     },
     ObjectSpec {
         name: "orange",
@@ -352,10 +360,17 @@ impl ObjectSpec {
                 let r1 = diameter_mm / 2000.0;
                 let r2 = neck_diameter_mm / 2000.0;
                 let h = height_mm / 1000.0;
-                vec![
-                    (Shape::Sphere { radius_m: r1 }, at(r1, Rot3::IDENTITY)),
-                    (Shape::Sphere { radius_m: r2 }, at(h - r2, Rot3::IDENTITY)),
-                ]
+                let (c1, c2) = (r1, h - r2);
+                (0..PEAR_SPHERES)
+                    .map(|i| {
+                        let t = i as f64 / (PEAR_SPHERES - 1) as f64;
+                        let r = r1 + t * (r2 - r1);
+                        (
+                            Shape::Sphere { radius_m: r },
+                            at(c1 + t * (c2 - c1), Rot3::IDENTITY),
+                        )
+                    })
+                    .collect()
             }
             ObjectShape::Cylinder {
                 diameter_mm,
@@ -497,6 +512,35 @@ mod tests {
                     .fold(f64::INFINITY, f64::min);
                 assert!(lowest.abs() < 1e-9, "{} lying={lying}: {lowest}", o.name);
             }
+        }
+    }
+
+    #[test]
+    fn the_pear_tapers_without_a_crease() {
+        // YCB's 66.2 × 100 mm; adjacent spheres meet at a fold of about 30° at most (the angle
+        // between their normals on the circle where they meet: cos = (r₁² + r₂² − d²) / (2 r₁ r₂)).
+        let pear = object_by_name("pear").unwrap();
+        let spheres: Vec<(f64, f64)> = pear
+            .parts(false)
+            .iter()
+            .map(|(s, p)| match *s {
+                Shape::Sphere { radius_m } => (p.translation_m[2], radius_m),
+                _ => panic!("the pear is made of spheres"),
+            })
+            .collect();
+        assert_eq!(spheres.len(), PEAR_SPHERES);
+        let top = spheres.iter().map(|(c, r)| c + r).fold(0.0, f64::max);
+        let widest = spheres.iter().map(|&(_, r)| 2.0 * r).fold(0.0, f64::max);
+        assert!((top - 0.100).abs() < 1e-9, "height {top}");
+        assert!((widest - 0.0662).abs() < 1e-9, "diameter {widest}");
+        for w in spheres.windows(2) {
+            let ((c1, r1), (c2, r2)) = (w[0], w[1]);
+            let d = c2 - c1;
+            assert!(d > 0.0 && d < r1 + r2, "the spheres overlap: {w:?}");
+            let fold = ((r1 * r1 + r2 * r2 - d * d) / (2.0 * r1 * r2))
+                .acos()
+                .to_degrees();
+            assert!(fold < 31.0, "fold {fold:.1}° between {w:?}");
         }
     }
 }

@@ -3,9 +3,9 @@
 //! Keerthi, "A fast procedure for computing the distance between complex objects in
 //! three-dimensional space", IEEE J. Robotics and Automation 1988) on their Minkowski difference.
 //!
-//! Every primitive ([`Shape`]) is convex; an object is the union of its parts (one, or two for
-//! the pear), so the distance between two objects is the smallest distance between a part of one
-//! and a part of the other.
+//! Every primitive ([`Shape`]) is convex; an object is the union of its parts (one, or the five
+//! spheres of the pear), so the distance between two objects is the smallest distance between a
+//! part of one and a part of the other.
 
 use crate::geometry::{add, dot, norm, scale, sub, Pose, Shape, Vec3};
 

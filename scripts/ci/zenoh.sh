@@ -32,8 +32,7 @@ export EXOGRASP_ZENOH_PYTHON="$dir/venv/bin/python"
 echo "== zenoh: clippy (--features zenoh)"
 cargo clippy -p exograsp-net -p exograsp-runtime -p exograsp --all-targets --features exograsp/zenoh -- -D warnings
 
-echo "== zenoh: tests of exograsp-net (--features zenoh)"
-cargo test -p exograsp-net --features zenoh
-
-echo "== zenoh: multi-process tests and the Python client (--features zenoh --test zenoh_nodes)"
-cargo test -p exograsp --features zenoh --test zenoh_nodes
+# One cargo call for both packages: one feature set, so Zenoh and its dependencies are built once
+# (two calls unify features differently and rebuild ~40 crates).
+echo "== zenoh: tests of exograsp-net, the multi-process tests and the Python client (--features zenoh)"
+cargo test -p exograsp-net -p exograsp --features exograsp/zenoh --lib --test loopback --test zenoh_nodes

@@ -48,8 +48,9 @@ python3 -m venv --clear "$dir/venv-test"
 "$dir/venv-test/bin/pip" install -q --disable-pip-version-check "$wheel" pytest
 
 echo "== python: the exograsp CLI to compare with"
-# The test profile: the binary `cargo test --workspace` already built (same profile, same
-# features), so nothing is compiled again.
+# The test profile, as `cargo test --workspace` built it: its artifacts are reused (on a clean
+# clone nothing was compiled again; a crate whose features differ without the workspace's
+# dev-dependencies would be rebuilt).
 CARGO_TARGET_DIR="$workspace_target" cargo build -p exograsp --profile test --quiet
 export EXOGRASP_BIN="$workspace_target/debug/exograsp"
 

@@ -17,6 +17,10 @@ use crate::geometry::{Pose, Rot3, Shape, Vec3};
 
 /// Spheres of the pear's shape ([`ObjectShape::Pear`]), the lower and the upper included.
 pub const PEAR_SPHERES: usize = 5;
+const _: () = assert!(
+    PEAR_SPHERES >= 2,
+    "the pear needs its lower and its upper sphere"
+);
 
 /// Grasp class of the paper (Section II-A, after Calli et al.).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

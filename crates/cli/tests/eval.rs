@@ -467,3 +467,37 @@ fn separation_sweep(set: &Path) -> (String, [f64; 2]) {
         ],
     )
 }
+
+/// The occlusion bands (`separation.occlusion_deg`, the second separation pass) cut a stereo
+/// camera's smoothed depth edges, not faces seen edge-on: in seed 1's scene 9 the camera sees a
+/// storage box's top at ~66° from facing it — steep throughout, with a depth jump over a chord —
+/// and the box stays one object (without the surface-beyond rule the bands cut it in two).
+#[test]
+fn a_face_seen_edge_on_is_not_cut_by_the_occlusion_bands() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = tmp.path().join("scenes");
+    sim(&set, &["scenes", "--count", "10", "--seed", "1"]);
+    let frame = set.join("scene_0009_depth.png");
+    let sizes = |extra: &[&str]| {
+        let mut args = vec!["detect", frame.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let v = ok_json(&exograsp(&args));
+        let mut s: Vec<u64> = v["clusters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["points"].as_u64().unwrap())
+            .filter(|&p| p >= 30)
+            .collect();
+        s.sort_unstable();
+        s
+    };
+    let off = sizes(&[
+        "--set",
+        "separation.occlusion_deg=0",
+        "--set",
+        "separation.foot_mm=0",
+    ]);
+    assert_eq!(off.len(), 2, "the box and the other object: {off:?}");
+    assert_eq!(sizes(&[]), off);
+}

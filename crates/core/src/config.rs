@@ -353,6 +353,24 @@ pub struct SeparationConfig {
     /// instance recall 0.902 → 0.938 and leaves the synthetic sets as they are, but it cuts a
     /// mug into rim, body and handle (the PCL mug frame).
     pub dilate: bool,
+    /// Occlusion bands (the second pass, [`crate::separate`] step 5): a point whose grid
+    /// neighbours either side along a row, column or diagonal, one nearer and one farther, lie
+    /// within this angle of its viewing ray is on a stereo camera's smoothed depth edge.
+    /// Default 30°: `cloud.spacing_ratio` samples faces up to 60° from facing the camera, a
+    /// steeper one is an edge. 0 = no occlusion bands.
+    pub occlusion_deg: f64,
+    /// Smallest depth jump across an occlusion band, mm: the points a crease chord away either
+    /// side differ along the ray by at least this much. Default 20 mm, the DBSCAN ε: a gap DBSCAN
+    /// would have cut but for the smoothing.
+    pub occlusion_jump_mm: f64,
+    /// Foot band: points less than this height above the support plane, mm, where objects
+    /// side by side touch. Default 15 mm (the plane's inliers reach `prosac.tau_mm` = 10 mm).
+    /// 0 = no foot band.
+    pub foot_mm: f64,
+    /// A split the bands make stands only between parts of at least this area, mm² (each point
+    /// counting its grid spacing squared; a mug's visible side is ~6000 mm², its handle
+    /// ~1100 mm²). Default 3000 mm².
+    pub band_min_segment_mm2: f64,
 }
 
 impl Default for SeparationConfig {
@@ -364,6 +382,10 @@ impl Default for SeparationConfig {
             noise_mm: 1.5,
             min_segment_points: 20,
             dilate: false,
+            occlusion_deg: 30.0,
+            occlusion_jump_mm: 20.0,
+            foot_mm: 15.0,
+            band_min_segment_mm2: 3000.0,
         }
     }
 }
@@ -652,6 +674,24 @@ impl DetectConfig {
             sp.min_segment_points,
         )?;
         check(
+            sp.occlusion_deg.is_finite() && (0.0..90.0).contains(&sp.occlusion_deg),
+            "separation.occlusion_deg",
+            "an angle in [0, 90) degrees (0 = off)",
+            sp.occlusion_deg,
+        )?;
+        for (value, field) in [
+            (sp.occlusion_jump_mm, "separation.occlusion_jump_mm"),
+            (sp.foot_mm, "separation.foot_mm"),
+            (sp.band_min_segment_mm2, "separation.band_min_segment_mm2"),
+        ] {
+            check(
+                value.is_finite() && value >= 0.0,
+                field,
+                "a finite value >= 0",
+                value,
+            )?;
+        }
+        check(
             c.max_points >= 100,
             "cloud.max_points",
             "an integer >= 100",
@@ -880,6 +920,18 @@ mod tests {
         assert!(e.contains("density.epsilon_mm"), "{e}");
         let e = DetectConfig::from_toml_str("[prosac]\nbogus = 1\n").unwrap_err();
         assert!(e.contains("bogus"), "{e}");
+        for (line, field) in [
+            ("occlusion_deg = 90.0", "separation.occlusion_deg"),
+            ("occlusion_jump_mm = -1.0", "separation.occlusion_jump_mm"),
+            ("foot_mm = nan", "separation.foot_mm"),
+            (
+                "band_min_segment_mm2 = -5.0",
+                "separation.band_min_segment_mm2",
+            ),
+        ] {
+            let e = DetectConfig::from_toml_str(&format!("[separation]\n{line}\n")).unwrap_err();
+            assert!(e.contains(field), "{line}: {e}");
+        }
     }
 
     #[test]

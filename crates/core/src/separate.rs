@@ -28,9 +28,25 @@
 //!    the image (its grid box inside the other's) whose median height above the table is below
 //!    the other's is a cavity — a bowl's or a mug's inside, concave all round — and rejoins it.
 //!    An object standing on another is higher than it and stays apart.
+//! 5. **Bands** (a second pass over the clusters of steps 1–4). A stereo camera smooths a depth
+//!    edge into a ramp: where a bottle stands behind a mug, the ramp from the mug's rim to the
+//!    bottle's face rises 12–17 mm per grid step, within ε, and DBSCAN joins the two; two
+//!    objects side by side touch at their feet. b is on an **occlusion band** when along a grid
+//!    direction its neighbours either side, one nearer and one farther, lie within
+//!    `separation.occlusion_deg` of its viewing ray (a surface steeper than the sampling is
+//!    set for), the points a crease chord away either side differ along the ray by at least
+//!    `separation.occlusion_jump_mm`, and within two chords on both sides the surface is not
+//!    that steep over a whole chord (the band lies between two surfaces; a face seen edge-on is
+//!    steep throughout). Points lower than `separation.foot_mm` above the support plane are the
+//!    **foot band**. Bands cut like creases (steps 2–4), but a split stands only between two
+//!    parts of at least `separation.band_min_segment_mm2` (each point counting its grid spacing
+//!    squared) that are not mostly band; every other part joins the neighbour it shares the
+//!    longest boundary with. A mug's handle in front of its body is cut off by a band and joins
+//!    back; a lid's overhang is a steep step without a jump.
 //!
 //! Cost is linear in the number of clustered points (a few grid look-ups per point).
-//! `separation.enabled = false` (the `paper` preset) keeps DBSCAN's clusters.
+//! `separation.enabled = false` (the `paper` preset) keeps DBSCAN's clusters;
+//! `separation.occlusion_deg = 0` with `separation.foot_mm = 0` skips step 5.
 
 use crate::config::SeparationConfig;
 use crate::scene::Plane;
@@ -82,11 +98,16 @@ pub struct Separator {
     seg_final: Vec<u32>,
     seg_box: Vec<[u32; 4]>,
     seg_sum: Vec<[f64; 3]>,
+    seg_area: Vec<f64>,
+    seg_band: Vec<u32>,
     heights: Vec<f32>,
     height_start: Vec<u32>,
     fill: Vec<u32>,
     seg_height: Vec<f32>,
     touch: Vec<(u32, u32)>,
+    links: Vec<(u32, u32)>,
+    best: Vec<(u32, u32)>,
+    first: Vec<i32>,
     parent: Vec<u32>,
     large_per_cluster: Vec<u32>,
     counts: Vec<u32>,
@@ -113,6 +134,32 @@ impl Separator {
         k: usize,
         cfg: &SeparationConfig,
     ) -> usize {
+        let k1 = self.pass(input, labels, k, cfg, false);
+        if cfg.occlusion_deg <= 0.0 && cfg.foot_mm <= 0.0 {
+            return k1;
+        }
+        // Second pass: the bands split the first pass's clusters further.
+        let (creases, split) = (self.crease_points, self.clusters_split);
+        let mut first = std::mem::take(&mut self.first);
+        first.clear();
+        first.extend_from_slice(&self.labels);
+        let k2 = self.pass(input, &first, k1, cfg, true);
+        self.first = first;
+        self.crease_points += creases;
+        self.clusters_split += split;
+        k2
+    }
+
+    /// One pass of separation: with `bands` false the concave creases cut (steps 1–4), with
+    /// `bands` true the occlusion and foot bands, whose splits stand only between large parts.
+    fn pass(
+        &mut self,
+        input: &SeparationInput<'_>,
+        labels: &[i32],
+        k: usize,
+        cfg: &SeparationConfig,
+        bands: bool,
+    ) -> usize {
         let n = labels.len();
         self.labels.clear();
         self.labels.extend_from_slice(labels);
@@ -137,6 +184,14 @@ impl Separator {
                 cp[(cy * cols + cx) as usize]
             }
         };
+        // Heights above the support plane: nrm · p + d_mm.
+        let pl = input.plane;
+        let nrm = [
+            pl.normal[0] as f32,
+            pl.normal[1] as f32,
+            pl.normal[2] as f32,
+        ];
+        let d_mm = pl.d_mm as f32;
         // 1. Creases.
         let cos_fold = (std::f64::consts::PI - cfg.concavity_deg.to_radians()).cos() as f32;
         let spacing_per_mm = input.decimation as f64 / input.focal_px;
@@ -145,7 +200,7 @@ impl Separator {
         const DIRS: [(i64, i64); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
         for h in 0..n {
             let l = labels[h];
-            if l < 0 {
+            if l < 0 || bands {
                 continue;
             }
             let (bx, by, bz) = (x[h], y[h], z[h]);
@@ -188,7 +243,7 @@ impl Separator {
         }
         // Widen each crease by one grid cell (8-neighbours in the same cluster), so that the cut
         // also closes where the valley bends round an object's corner.
-        if cfg.dilate {
+        if cfg.dilate && !bands {
             self.dilated.clear();
             self.dilated.extend_from_slice(&self.crease);
             for h in 0..n {
@@ -207,6 +262,96 @@ impl Separator {
                 }
             }
             std::mem::swap(&mut self.crease, &mut self.dilated);
+        }
+        // Occlusion and foot bands (second pass): cut like creases, but a split they make is
+        // kept only between two large parts (step 4).
+        if bands {
+            let cos_occ = cfg.occlusion_deg.to_radians().cos() as f32;
+            let cos2_occ = cos_occ * cos_occ;
+            for h in 0..n {
+                let l = labels[h];
+                if l < 0 || self.crease[h] {
+                    continue;
+                }
+                let (bx, by, bz) = (x[h], y[h], z[h]);
+                if cfg.foot_mm > 0.0
+                    && nrm[0] * bx + nrm[1] * by + nrm[2] * bz + d_mm < cfg.foot_mm as f32
+                {
+                    self.crease[h] = true;
+                    continue;
+                }
+                if cfg.occlusion_deg <= 0.0 {
+                    continue;
+                }
+                let c0 = input.cell[h] as i64;
+                let (cx, cy) = (c0 % cols, c0 / cols);
+                let spacing_mm = f64::from(bz) * spacing_per_mm;
+                let s = ((cfg.baseline_mm / spacing_mm).round() as i64).clamp(1, 16);
+                let inv_r = 1.0 / (bx * bx + by * by + bz * bz).sqrt();
+                let ray = [bx * inv_r, by * inv_r, bz * inv_r];
+                let in_cluster = |cx: i64, cy: i64| {
+                    let q = at(&self.cell_point, cx, cy);
+                    (q != EMPTY && labels[q as usize] == l).then_some(q as usize)
+                };
+                // Whether b lies on a surface within `occlusion_deg` of its viewing ray along
+                // (dx, dy): its neighbours either side, one nearer and one farther, both within
+                // that angle of the ray.
+                let steep = |dx: i64, dy: i64| -> bool {
+                    let (Some(a), Some(c)) =
+                        (in_cluster(cx - dx, cy - dy), in_cluster(cx + dx, cy + dy))
+                    else {
+                        return false;
+                    };
+                    let va = [x[a] - bx, y[a] - by, z[a] - bz];
+                    let vc = [x[c] - bx, y[c] - by, z[c] - bz];
+                    let ra = va[0] * ray[0] + va[1] * ray[1] + va[2] * ray[2];
+                    let rc = vc[0] * ray[0] + vc[1] * ray[1] + vc[2] * ray[2];
+                    let na2 = va[0] * va[0] + va[1] * va[1] + va[2] * va[2];
+                    let nc2 = vc[0] * vc[0] + vc[1] * vc[1] + vc[2] * vc[2];
+                    ra * rc < 0.0 && ra * ra >= cos2_occ * na2 && rc * rc >= cos2_occ * nc2
+                };
+                for (dx, dy) in DIRS {
+                    if !steep(dx, dy) {
+                        continue;
+                    }
+                    // The depth edge: the surfaces s cells either side differ by a jump.
+                    let (Some(a), Some(c)) = (
+                        in_cluster(cx - s * dx, cy - s * dy),
+                        in_cluster(cx + s * dx, cy + s * dy),
+                    ) else {
+                        continue;
+                    };
+                    let jump =
+                        (x[a] - x[c]) * ray[0] + (y[a] - y[c]) * ray[1] + (z[a] - z[c]) * ray[2];
+                    if f64::from(jump.abs()) < cfg.occlusion_jump_mm {
+                        continue;
+                    }
+                    // Within 2s cells on both sides a surface that is not steep over a whole
+                    // chord (s cells on): the edge lies between two surfaces, it is not one face
+                    // seen edge-on.
+                    let beyond = |dx: i64, dy: i64| {
+                        for t in 1..=2 * s {
+                            let (Some(q), Some(r)) = (
+                                in_cluster(cx + t * dx, cy + t * dy),
+                                in_cluster(cx + (t + s) * dx, cy + (t + s) * dy),
+                            ) else {
+                                return false;
+                            };
+                            let v = [x[r] - x[q], y[r] - y[q], z[r] - z[q]];
+                            let along = v[0] * ray[0] + v[1] * ray[1] + v[2] * ray[2];
+                            let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                            if along.abs() < cos_occ * norm {
+                                return true;
+                            }
+                        }
+                        false
+                    };
+                    if beyond(dx, dy) && beyond(-dx, -dy) {
+                        self.crease[h] = true;
+                        break;
+                    }
+                }
+            }
         }
         self.crease_points = self.crease.iter().filter(|&&c| c).count();
         if self.crease_points == 0 {
@@ -311,8 +456,12 @@ impl Separator {
                 self.segment[h] = UNASSIGNED;
             }
         }
-        // Breadth first from every large segment at once.
+        // Breadth first from every large segment at once. (`queue` and `next` swap each step:
+        // both get room for every point, so that neither grows in a later frame.)
         self.queue.clear();
+        self.next.clear();
+        self.queue.reserve(n);
+        self.next.reserve(n);
         for h in 0..n {
             let l = labels[h];
             if l >= 0 && large_per_cluster[l as usize] >= 2 && self.segment[h] != UNASSIGNED {
@@ -343,6 +492,10 @@ impl Separator {
         self.seg_sum.resize(m, [0.0; 3]);
         self.seg_box.clear();
         self.seg_box.resize(m, [u32::MAX, u32::MAX, 0, 0]);
+        self.seg_area.clear();
+        self.seg_area.resize(m, 0.0);
+        self.seg_band.clear();
+        self.seg_band.resize(m, 0);
         let mut counts = std::mem::take(&mut self.counts);
         counts.clear();
         counts.resize(m, 0);
@@ -358,6 +511,8 @@ impl Separator {
             e[1] += f64::from(y[h]);
             e[2] += f64::from(z[h]);
             counts[s] += 1;
+            self.seg_area[s] += (f64::from(z[h]) * spacing_per_mm).powi(2);
+            self.seg_band[s] += u32::from(self.crease[h]);
             let c = input.cell[h];
             let (cx, cy) = (c % input.cols, c / input.cols);
             let b = &mut self.seg_box[s];
@@ -392,7 +547,7 @@ impl Separator {
             }
         }
         // 4. Merges back. Touching pairs of segments (grid neighbours within ε).
-        self.touch.clear();
+        self.links.clear();
         for h in 0..n {
             let l = labels[h];
             if l < 0 || large_per_cluster[l as usize] < 2 {
@@ -406,20 +561,15 @@ impl Separator {
                 let b = b as usize;
                 let (sa, sb) = (self.segment[h], self.segment[b]);
                 if labels[b] == l && sa != sb && close(h, b) {
-                    self.touch.push((sa.min(sb), sa.max(sb)));
+                    self.links.push((sa.min(sb), sa.max(sb)));
                 }
             }
         }
-        self.touch.sort_unstable();
+        self.links.sort_unstable();
+        self.touch.clear();
+        self.touch.extend_from_slice(&self.links);
         self.touch.dedup();
         // Median heights above the plane.
-        let pl = input.plane;
-        let nrm = [
-            pl.normal[0] as f32,
-            pl.normal[1] as f32,
-            pl.normal[2] as f32,
-        ];
-        let d_mm = pl.d_mm as f32;
         // One pass: the heights of every large segment's points, grouped by segment.
         self.seg_height.clear();
         self.seg_height.resize(m, 0.0);
@@ -489,6 +639,38 @@ impl Separator {
                 );
                 if ra != rb {
                     self.parent[ra.max(rb) as usize] = ra.min(rb);
+                }
+            }
+        }
+        // Second pass: a split the bands make stands only between two large parts, neither of
+        // them mostly band (a face seen edge-on is all band). Every other part joins the
+        // neighbour it shares the longest boundary with — only that one, so that a small part
+        // never bridges two large ones.
+        if bands {
+            let (seg_area, seg_band) = (&self.seg_area, &self.seg_band);
+            let small = |s: u32| {
+                let s = s as usize;
+                seg_area[s] < cfg.band_min_segment_mm2 || 2 * seg_band[s] >= counts[s]
+            };
+            self.best.clear();
+            self.best.resize(m, (0, UNASSIGNED));
+            // `links` is sorted: each pair's links are one run.
+            for run in self.links.chunk_by(|p, q| p == q) {
+                let (a, b) = run[0];
+                let total = run.len() as u32;
+                for (s, t) in [(a, b), (b, a)] {
+                    if small(s) && total > self.best[s as usize].0 {
+                        self.best[s as usize] = (total, t);
+                    }
+                }
+            }
+            for s in 0..m {
+                let t = self.best[s].1;
+                if t != UNASSIGNED {
+                    let (ra, rb) = (find(&mut self.parent, s as u32), find(&mut self.parent, t));
+                    if ra != rb {
+                        self.parent[ra.max(rb) as usize] = ra.min(rb);
+                    }
                 }
             }
         }
@@ -647,6 +829,27 @@ mod tests {
                     1,
                     "box {lo:?}–{hi:?}, noise {noise}: {:?}",
                     d.clusters
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_box_seen_from_a_low_camera_is_one_object() {
+        // A low camera sees the boxes' tops at 65–80° from facing it, steep enough for the
+        // occlusion bands' angle. (The surface-beyond rule is shown on a simulated frame with
+        // noise: `crates/cli/tests/eval.rs::a_face_seen_edge_on_is_not_cut_by_the_occlusion_bands`.)
+        for (height_mm, pitch_deg, y) in [(250.0, 25.0, 420.0), (200.0, 20.0, 380.0)] {
+            for (w, d, h) in [(70.0, 110.0, 80.0), (110.0, 150.0, 50.0)] {
+                let mut s = scene(vec![block([-w / 2.0, y, 0.0], [w / 2.0, y + d, h])]);
+                s.height_mm = height_mm;
+                s.pitch_deg = pitch_deg;
+                let r = detect(&s, true, 2);
+                assert_eq!(
+                    objects(&r),
+                    1,
+                    "camera {height_mm} mm, box {w}×{d}×{h}: {:?}",
+                    r.clusters
                 );
             }
         }

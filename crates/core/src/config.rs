@@ -360,8 +360,8 @@ pub struct SeparationConfig {
     /// steeper one is an edge. 0 = no occlusion bands.
     pub occlusion_deg: f64,
     /// Smallest depth jump across an occlusion band, mm: the points a crease chord away either
-    /// side differ along the ray by at least this much. Default 20 mm, the DBSCAN ε: a gap DBSCAN
-    /// would have cut but for the smoothing.
+    /// side differ along the ray by at least this much. Default 20 mm, the default ε
+    /// (`density.epsilon_mm`): a gap DBSCAN would have cut but for the smoothing.
     pub occlusion_jump_mm: f64,
     /// Foot band: points less than this height above the support plane, mm, where objects
     /// side by side touch. Default 15 mm (the plane's inliers reach `prosac.tau_mm` = 10 mm).
@@ -369,7 +369,7 @@ pub struct SeparationConfig {
     pub foot_mm: f64,
     /// A split the bands make stands only between parts of at least this area, mm² (each point
     /// counting its grid spacing squared; a mug's visible side is ~6000 mm², its handle
-    /// ~1100 mm²). Default 3000 mm².
+    /// ~1100 mm²), of which fewer than half the points are band points. Default 3000 mm².
     pub band_min_segment_mm2: f64,
 }
 

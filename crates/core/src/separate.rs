@@ -37,11 +37,12 @@
 //!    set for), the points a crease chord away either side differ along the ray by at least
 //!    `separation.occlusion_jump_mm`, and within two chords on both sides the surface is not
 //!    that steep over a whole chord (the band lies between two surfaces; a face seen edge-on is
-//!    steep throughout). Points lower than `separation.foot_mm` above the support plane are the
+//!    steep throughout; missing depth or another cluster ends the search). Points lower than `separation.foot_mm` above the support plane are the
 //!    **foot band**. Bands cut like creases (steps 2–4), but a split stands only between two
 //!    parts of at least `separation.band_min_segment_mm2` (each point counting its grid spacing
-//!    squared) that are not mostly band; every other part joins the neighbour it shares the
-//!    longest boundary with. A mug's handle in front of its body is cut off by a band and joins
+//!    squared) that are not mostly band; every other part joins one neighbour, a large one
+//!    before a small one, then the one it shares the longest boundary with (in rounds, until no
+//!    small part is left beside another). A mug's handle in front of its body is cut off by a band and joins
 //!    back; a lid's overhang is a steep step without a jump.
 //!
 //! Cost is linear in the number of clustered points (a few grid look-ups per point).
@@ -106,13 +107,19 @@ pub struct Separator {
     seg_height: Vec<f32>,
     touch: Vec<(u32, u32)>,
     links: Vec<(u32, u32)>,
-    best: Vec<(u32, u32)>,
+    best: Vec<(u32, u32, u32)>,
+    root_area: Vec<f64>,
+    root_band: Vec<(u32, u32)>,
+    root_links: Vec<(u32, u32, u32)>,
     first: Vec<i32>,
+    final_of: Vec<u32>,
+    split: Vec<bool>,
     parent: Vec<u32>,
     large_per_cluster: Vec<u32>,
     counts: Vec<u32>,
     per_cluster_count: Vec<u32>,
-    /// Number of crease points of the last frame.
+    /// Number of crease and band points of the last frame (a point cut in both passes counts
+    /// twice).
     pub crease_points: usize,
     /// Number of DBSCAN clusters split in the last frame.
     pub clusters_split: usize,
@@ -139,14 +146,29 @@ impl Separator {
             return k1;
         }
         // Second pass: the bands split the first pass's clusters further.
-        let (creases, split) = (self.crease_points, self.clusters_split);
+        let creases = self.crease_points;
         let mut first = std::mem::take(&mut self.first);
         first.clear();
         first.extend_from_slice(&self.labels);
         let k2 = self.pass(input, &first, k1, cfg, true);
         self.first = first;
         self.crease_points += creases;
-        self.clusters_split += split;
+        // DBSCAN clusters that ended in more than one cluster.
+        self.final_of.clear();
+        self.final_of.resize(k, UNASSIGNED);
+        self.split.clear();
+        self.split.resize(k, false);
+        for (&l, &f) in labels.iter().zip(&self.labels) {
+            if l >= 0 {
+                let seen = &mut self.final_of[l as usize];
+                if *seen == UNASSIGNED {
+                    *seen = f as u32;
+                } else if *seen != f as u32 {
+                    self.split[l as usize] = true;
+                }
+            }
+        }
+        self.clusters_split = self.split.iter().filter(|&&c| c).count();
         k2
     }
 
@@ -643,34 +665,70 @@ impl Separator {
             }
         }
         // Second pass: a split the bands make stands only between two large parts, neither of
-        // them mostly band (a face seen edge-on is all band). Every other part joins the
-        // neighbour it shares the longest boundary with — only that one, so that a small part
-        // never bridges two large ones.
+        // them mostly band (a face seen edge-on is all band). Every other part joins one
+        // neighbour — only one, so that a small part never bridges two large ones.
         if bands {
-            let (seg_area, seg_band) = (&self.seg_area, &self.seg_band);
-            let small = |s: u32| {
-                let s = s as usize;
-                seg_area[s] < cfg.band_min_segment_mm2 || 2 * seg_band[s] >= counts[s]
-            };
-            self.best.clear();
-            self.best.resize(m, (0, UNASSIGNED));
-            // `links` is sorted: each pair's links are one run.
-            for run in self.links.chunk_by(|p, q| p == q) {
-                let (a, b) = run[0];
-                let total = run.len() as u32;
-                for (s, t) in [(a, b), (b, a)] {
-                    if small(s) && total > self.best[s as usize].0 {
-                        self.best[s as usize] = (total, t);
+            // In rounds over the merged parts (union-find roots), until none is left small
+            // beside another part: a small part prefers a large neighbour, then the longest
+            // boundary (two small pieces of a handle join the body, not only each other).
+            for _round in 0..4 {
+                self.root_area.clear();
+                self.root_area.resize(m, 0.0);
+                self.root_band.clear();
+                self.root_band.resize(m, (0, 0));
+                for sg in 0..m {
+                    if counts[sg] > 0 {
+                        let r = find(&mut self.parent, sg as u32) as usize;
+                        self.root_area[r] += self.seg_area[sg];
+                        self.root_band[r].0 += self.seg_band[sg];
+                        self.root_band[r].1 += counts[sg];
                     }
                 }
-            }
-            for s in 0..m {
-                let t = self.best[s].1;
-                if t != UNASSIGNED {
-                    let (ra, rb) = (find(&mut self.parent, s as u32), find(&mut self.parent, t));
+                let (root_area, root_band) = (&self.root_area, &self.root_band);
+                let small = |r: u32| {
+                    let r = r as usize;
+                    root_area[r] < cfg.band_min_segment_mm2 || 2 * root_band[r].0 >= root_band[r].1
+                };
+                // Boundary links between roots.
+                self.root_links.clear();
+                for run in self.links.chunk_by(|p, q| p == q) {
+                    let (ra, rb) = (
+                        find(&mut self.parent, run[0].0),
+                        find(&mut self.parent, run[0].1),
+                    );
                     if ra != rb {
-                        self.parent[ra.max(rb) as usize] = ra.min(rb);
+                        self.root_links
+                            .push((ra.min(rb), ra.max(rb), run.len() as u32));
                     }
+                }
+                self.root_links.sort_unstable();
+                self.best.clear();
+                self.best.resize(m, (0, 0, UNASSIGNED));
+                for run in self.root_links.chunk_by(|p, q| (p.0, p.1) == (q.0, q.1)) {
+                    let (ra, rb) = (run[0].0, run[0].1);
+                    let total: u32 = run.iter().map(|l| l.2).sum();
+                    for (r, t) in [(ra, rb), (rb, ra)] {
+                        let key = (u32::from(!small(t)), total);
+                        let best = &mut self.best[r as usize];
+                        if small(r) && key > (best.0, best.1) {
+                            *best = (key.0, key.1, t);
+                        }
+                    }
+                }
+                let mut merged = false;
+                for r in 0..m {
+                    let t = self.best[r].2;
+                    if t != UNASSIGNED {
+                        let (ra, rb) =
+                            (find(&mut self.parent, r as u32), find(&mut self.parent, t));
+                        if ra != rb {
+                            self.parent[ra.max(rb) as usize] = ra.min(rb);
+                            merged = true;
+                        }
+                    }
+                }
+                if !merged {
+                    break;
                 }
             }
         }

@@ -37,13 +37,14 @@
 //!    set for), the points a crease chord away either side differ along the ray by at least
 //!    `separation.occlusion_jump_mm`, and within two chords on both sides the surface is not
 //!    that steep over a whole chord (the band lies between two surfaces; a face seen edge-on is
-//!    steep throughout; missing depth or another cluster ends the search). Points lower than `separation.foot_mm` above the support plane are the
-//!    **foot band**. Bands cut like creases (steps 2–4), but a split stands only between two
-//!    parts of at least `separation.band_min_segment_mm2` (each point counting its grid spacing
-//!    squared) that are not mostly band; every other part joins one neighbour, a large one
-//!    before a small one, then the one it shares the longest boundary with (in rounds, until no
-//!    small part is left beside another). A mug's handle in front of its body is cut off by a band and joins
-//!    back; a lid's overhang is a steep step without a jump.
+//!    steep throughout; missing depth or another cluster ends the search). Points lower than
+//!    `separation.foot_mm` above the support plane are the **foot band**. Bands cut like creases
+//!    (steps 2–4), but a split stands only between two parts of at least
+//!    `separation.band_min_segment_mm2` (each point counting its grid spacing squared) that are
+//!    not mostly band; every other part joins one neighbour, a large one before a small one, then
+//!    the one it shares the longest boundary with (in rounds, until no small part is left beside
+//!    another). A mug's handle in front of its body is cut off by a band and joins back; a lid's
+//!    overhang is a steep step without a jump.
 //!
 //! Cost is linear in the number of clustered points (a few grid look-ups per point).
 //! `separation.enabled = false` (the `paper` preset) keeps DBSCAN's clusters;
@@ -191,11 +192,14 @@ impl Separator {
             return k;
         }
         let (cols, rows) = (input.cols as i64, input.rows as i64);
-        self.cell_point.clear();
-        self.cell_point.resize((cols * rows) as usize, EMPTY);
-        for h in 0..n {
-            if labels[h] >= 0 {
-                self.cell_point[input.cell[h] as usize] = h as u32;
+        // The second pass clusters the same points as the first: its grid is the first's.
+        if !bands {
+            self.cell_point.clear();
+            self.cell_point.resize((cols * rows) as usize, EMPTY);
+            for h in 0..n {
+                if labels[h] >= 0 {
+                    self.cell_point[input.cell[h] as usize] = h as u32;
+                }
             }
         }
         let (x, y, z) = (input.x, input.y, input.z);
@@ -214,6 +218,7 @@ impl Separator {
             pl.normal[2] as f32,
         ];
         let d_mm = pl.d_mm as f32;
+        let height = |h: usize| nrm[0] * x[h] + nrm[1] * y[h] + nrm[2] * z[h] + d_mm;
         // 1. Creases.
         let cos_fold = (std::f64::consts::PI - cfg.concavity_deg.to_radians()).cos() as f32;
         let spacing_per_mm = input.decimation as f64 / input.focal_px;
@@ -222,6 +227,7 @@ impl Separator {
         const DIRS: [(i64, i64); 4] = [(1, 0), (0, 1), (1, 1), (1, -1)];
         for h in 0..n {
             let l = labels[h];
+            // The second pass cuts bands only.
             if l < 0 || bands {
                 continue;
             }
@@ -295,13 +301,11 @@ impl Separator {
                 if l < 0 || self.crease[h] {
                     continue;
                 }
-                let (bx, by, bz) = (x[h], y[h], z[h]);
-                if cfg.foot_mm > 0.0
-                    && nrm[0] * bx + nrm[1] * by + nrm[2] * bz + d_mm < cfg.foot_mm as f32
-                {
+                if cfg.foot_mm > 0.0 && height(h) < cfg.foot_mm as f32 {
                     self.crease[h] = true;
                     continue;
                 }
+                let (bx, by, bz) = (x[h], y[h], z[h]);
                 if cfg.occlusion_deg <= 0.0 {
                     continue;
                 }
@@ -615,8 +619,7 @@ impl Separator {
         self.fill.extend_from_slice(&self.height_start[..m]);
         for h in 0..n {
             if let Some(sg) = in_large(h) {
-                self.heights[self.fill[sg] as usize] =
-                    nrm[0] * x[h] + nrm[1] * y[h] + nrm[2] * z[h] + d_mm;
+                self.heights[self.fill[sg] as usize] = height(h);
                 self.fill[sg] += 1;
             }
         }

@@ -308,7 +308,7 @@ impl Tracker {
 
     /// Processes one frame's clusters at time `now_s` (s, non-decreasing; an earlier time is
     /// treated as no time elapsed). Clusters of any status are used (a frame without a plane
-    /// has none).
+    /// has none). The steps are those of the module documentation.
     pub fn update(&mut self, det: &Detection, now_s: f64) {
         let dt = self.last_time_s.map_or(0.0, |t| (now_s - t).max(0.0));
         let now_s = self.last_time_s.map_or(now_s, |t| t + dt);
@@ -318,86 +318,129 @@ impl Tracker {
             .iter()
             .filter(|c| det.has_size(c, self.cfg.min_cluster_points) && finite3(c.centroid_mm))
             .collect();
+        let frame = Frame {
+            clusters,
+            point_weight: det.point_weight,
+            now_s,
+            dt,
+        };
+        // 1. Prediction.
+        let predicted = self.predict(dt);
+        // 2. Common motion.
+        self.common_motion_mm = self.common_motion(&frame, &predicted);
+        // 3. Association.
+        let mut a = self.associate_tracks(&frame, &predicted);
+        // 4. Merges.
+        let merged = self.find_merges(&frame, &predicted, &mut a);
+        // 5–7. Velocity and state of every track, coasting, dropping.
+        self.apply(&frame, &predicted, &a, &merged);
+        self.drop_stale();
+        // New tracks for the clusters nobody took.
+        self.start_tracks(&frame, &a, &merged);
+    }
 
-        // 1. Constant-velocity prediction of every track that is not merged.
-        let predicted: Vec<[f64; 3]> = self
-            .tracks
+    /// Step 1: the constant-velocity prediction c + v·Δt of every track.
+    fn predict(&self, dt: f64) -> Vec<[f64; 3]> {
+        self.tracks
             .iter()
             .map(|t| add(t.centroid_mm, scale(t.velocity_mm_per_s, dt)))
-            .collect();
+            .collect()
+    }
+
+    /// Step 2: the per-axis median residual of a loose association (gate × 2) of the tracks that
+    /// are not merged, with at least three pairs; else zero.
+    fn common_motion(&self, frame: &Frame<'_>, predicted: &[[f64; 3]]) -> [f64; 3] {
+        let clusters = &frame.clusters;
         let free: Vec<usize> = (0..self.tracks.len())
             .filter(|&i| self.tracks[i].merged_into.is_none())
             .collect();
-
-        // 2. Common motion from a loose association.
-        self.common_motion_mm = [0.0; 3];
-        if self.cfg.common_motion && free.len() >= 3 && clusters.len() >= 3 {
-            let gates: Vec<f64> = free
-                .iter()
-                .map(|&i| 2.0 * self.gate(&self.tracks[i], now_s))
-                .collect();
-            let pairs = associate(&free, &predicted, &clusters, [0.0; 3], &gates);
-            if pairs.len() >= 3 {
-                let mut axis = [0.0; 3];
-                for (k, a) in axis.iter_mut().enumerate() {
-                    let mut r: Vec<f64> = pairs
-                        .iter()
-                        .map(|&(ti, ci)| clusters[ci].centroid_mm[k] - predicted[ti][k])
-                        .collect();
-                    *a = median(&mut r);
-                }
-                self.common_motion_mm = axis;
-            }
+        if !(self.cfg.common_motion && free.len() >= 3 && clusters.len() >= 3) {
+            return [0.0; 3];
         }
-        let common = self.common_motion_mm;
+        let gates: Vec<f64> = free
+            .iter()
+            .map(|&i| 2.0 * self.gate(&self.tracks[i], frame.now_s))
+            .collect();
+        let pairs = associate(&free, predicted, clusters, [0.0; 3], &gates);
+        if pairs.len() < 3 {
+            return [0.0; 3];
+        }
+        let mut axis = [0.0; 3];
+        for (k, a) in axis.iter_mut().enumerate() {
+            let mut r: Vec<f64> = pairs
+                .iter()
+                .map(|&(ti, ci)| clusters[ci].centroid_mm[k] - predicted[ti][k])
+                .collect();
+            *a = median(&mut r);
+        }
+        axis
+    }
 
-        // 3. Association of every track (merged ones included, so that a split can give their
-        //    cluster back) — except that a merged track never takes its host's cluster from it:
-        //    when a merged track won the cluster its host, left without one, also gates, the host
-        //    takes it (the merged track stays merged at its offset, step 4).
+    /// Step 3: association of every track (merged ones included, so that a split can give their
+    /// cluster back) — except that a merged track never takes its host's cluster from it: when a
+    /// merged track won the cluster its host, left without one, also gates, the host takes it
+    /// (the merged track stays merged at its offset, step 4).
+    fn associate_tracks(&self, frame: &Frame<'_>, predicted: &[[f64; 3]]) -> Assignment {
+        let clusters = &frame.clusters;
+        let common = self.common_motion_mm;
         let all: Vec<usize> = (0..self.tracks.len()).collect();
         let gates: Vec<f64> = all
             .iter()
-            .map(|&i| self.gate(&self.tracks[i], now_s))
+            .map(|&i| self.gate(&self.tracks[i], frame.now_s))
             .collect();
-        let pairs = associate(&all, &predicted, &clusters, common, &gates);
-        let mut cluster_of: Vec<Option<usize>> = vec![None; self.tracks.len()];
-        let mut owner: Vec<Option<usize>> = vec![None; clusters.len()];
+        let pairs = associate(&all, predicted, clusters, common, &gates);
+        let mut a = Assignment {
+            cluster_of: vec![None; self.tracks.len()],
+            owner: vec![None; clusters.len()],
+            gates,
+        };
         for &(ti, ci) in &pairs {
-            cluster_of[ti] = Some(ci);
-            owner[ci] = Some(ti);
+            a.cluster_of[ti] = Some(ci);
+            a.owner[ci] = Some(ti);
         }
         for ti in 0..self.tracks.len() {
-            let (Some(host_id), Some(ci)) = (self.tracks[ti].merged_into, cluster_of[ti]) else {
+            let (Some(host_id), Some(ci)) = (self.tracks[ti].merged_into, a.cluster_of[ti]) else {
                 continue;
             };
             let Some(hi) = self.tracks.iter().position(|t| t.track_id == host_id) else {
                 continue;
             };
             let host_gates =
-                dist(add(predicted[hi], common), clusters[ci].centroid_mm) <= gates[hi];
-            if cluster_of[hi].is_none() && host_gates {
-                cluster_of[hi] = Some(ci);
-                cluster_of[ti] = None;
-                owner[ci] = Some(hi);
+                dist(add(predicted[hi], common), clusters[ci].centroid_mm) <= a.gates[hi];
+            if a.cluster_of[hi].is_none() && host_gates {
+                a.cluster_of[hi] = Some(ci);
+                a.cluster_of[ti] = None;
+                a.owner[ci] = Some(hi);
             }
         }
+        a
+    }
 
-        // 4. Merges: a confirmed track without a cluster inside the gate of a taken cluster.
+    /// Step 4: a confirmed track without a cluster inside the gate of a taken cluster whose
+    /// centroid moved towards it has merged with that cluster's track; the older track keeps
+    /// the cluster. Returns, per track, the cluster it is merged into.
+    fn find_merges(
+        &self,
+        frame: &Frame<'_>,
+        predicted: &[[f64; 3]],
+        a: &mut Assignment,
+    ) -> Vec<Option<usize>> {
+        let clusters = &frame.clusters;
+        let common = self.common_motion_mm;
         let mut merged: Vec<Option<usize>> = vec![None; self.tracks.len()];
         for ti in 0..self.tracks.len() {
             let t = &self.tracks[ti];
-            if cluster_of[ti].is_some() || !t.confirmed(&self.cfg) {
+            if a.cluster_of[ti].is_some() || !t.confirmed(&self.cfg) {
                 continue;
             }
             let p = add(predicted[ti], common);
-            let g = gates[ti];
+            let g = a.gates[ti];
             // A merged centroid lies between the two objects: it has moved away from the host's
             // prediction towards this track's. (A cluster simply missed next to another one
             // leaves the other's centroid where it was predicted.)
             // A track already merged stays merged while its host's cluster is within its gate.
             let host = (0..clusters.len())
-                .filter_map(|ci| owner[ci].map(|hi| (ci, hi)))
+                .filter_map(|ci| a.owner[ci].map(|hi| (ci, hi)))
                 .filter(|&(ci, hi)| {
                     let c = clusters[ci].centroid_mm;
                     if t.merged_into.is_some() {
@@ -412,72 +455,43 @@ impl Tracker {
                 .map(|(ci, _)| (ci, dist(p, clusters[ci].centroid_mm)))
                 .min_by(|a, b| a.1.total_cmp(&b.1));
             if let Some((ci, _)) = host {
-                let Some(hi) = owner[ci] else { continue };
+                let Some(hi) = a.owner[ci] else { continue };
                 // The older track (lower id) keeps the cluster.
                 if t.track_id < self.tracks[hi].track_id && self.tracks[hi].merged_into.is_none() {
-                    cluster_of[ti] = Some(ci);
-                    cluster_of[hi] = None;
-                    owner[ci] = Some(ti);
+                    a.cluster_of[ti] = Some(ci);
+                    a.cluster_of[hi] = None;
+                    a.owner[ci] = Some(ti);
                     merged[hi] = Some(ci);
                 } else {
                     merged[ti] = Some(ci);
                 }
             }
         }
+        merged
+    }
 
+    /// Steps 5–7 for every track: an associated one takes its cluster (velocity from two clean
+    /// views), a merged one follows its host's cluster at its offset, the others coast.
+    fn apply(
+        &mut self,
+        frame: &Frame<'_>,
+        predicted: &[[f64; 3]],
+        a: &Assignment,
+        merged: &[Option<usize>],
+    ) {
         // Clusters that also hold a merged track.
-        let mut hosted = vec![false; clusters.len()];
+        let mut hosted = vec![false; frame.clusters.len()];
         for ci in merged.iter().flatten() {
             hosted[*ci] = true;
         }
-
-        // 5. Update associated tracks, coast or merge the others.
         for ti in 0..self.tracks.len() {
-            let pred = add(predicted[ti], common);
-            if let Some(ci) = cluster_of[ti] {
-                let c = clusters[ci];
-                let t = &mut self.tracks[ti];
-                let extent = c.extent_mm.iter().copied().fold(0.0, f64::max);
-                // A cluster much larger or smaller than the track's last one is a segmentation
-                // change (a merge, a split, a partial view): its centroid jump is not motion.
-                // So is the first and the last frame in which the cluster holds a merged track.
-                let resegmented = hosted[ci] != t.hosting
-                    || !similar(extent, t.max_extent_mm, SEGMENT_EXTENT_RATIO)
-                    || !similar(
-                        c.points as f64 * det.point_weight,
-                        t.points as f64 * t.point_weight,
-                        SEGMENT_POINTS_RATIO,
-                    );
-                // The velocity is measured only between two clean views of the object.
-                let last_seen = t.history.iter().rev().find(|s| s.seen && !s.segmented);
-                let last_was_clean = t
-                    .history
-                    .iter()
-                    .rev()
-                    .find(|s| s.seen)
-                    .is_some_and(|s| !s.segmented);
-                if let (true, false, true, Some(last)) =
-                    (dt > 0.0, resegmented, last_was_clean, last_seen)
-                {
-                    let g = self.cfg.velocity_gain;
-                    // Displacement since the track was last seen, over that time.
-                    let gap = (now_s - last.time_s).max(dt);
-                    let measured = scale(sub(c.centroid_mm, last.centroid_mm), 1.0 / gap);
-                    t.velocity_mm_per_s =
-                        add(scale(t.velocity_mm_per_s, 1.0 - g), scale(measured, g));
-                }
-                t.hosting = hosted[ci];
-                t.centroid_mm = c.centroid_mm;
-                t.cluster_id = Some(c.id);
-                t.max_extent_mm = extent;
-                t.points = c.points;
-                t.point_weight = det.point_weight;
-                t.hits = t.hits.saturating_add(1);
-                t.merged_into = None;
-                t.seen_at(now_s, self.cfg.history_s, resegmented);
+            let pred = add(predicted[ti], self.common_motion_mm);
+            if let Some(ci) = a.cluster_of[ti] {
+                self.take_cluster(ti, frame, frame.clusters[ci], hosted[ci]);
             } else if let Some(ci) = merged[ti] {
-                let c = clusters[ci];
-                let host_id = owner[ci].map(|hi| self.tracks[hi].track_id);
+                let c = frame.clusters[ci];
+                let host_id = a.owner[ci].map(|hi| self.tracks[hi].track_id);
+                let span_s = self.cfg.history_s;
                 let t = &mut self.tracks[ti];
                 if t.merged_into.is_none() {
                     t.merge_offset_mm = sub(pred, c.centroid_mm);
@@ -485,21 +499,65 @@ impl Tracker {
                 t.merged_into = host_id;
                 t.centroid_mm = add(c.centroid_mm, t.merge_offset_mm);
                 t.cluster_id = Some(c.id);
-                t.seen_at(now_s, self.cfg.history_s, true);
+                t.seen_at(frame.now_s, span_s, true);
             } else {
+                let span_s = self.cfg.history_s;
                 let t = &mut self.tracks[ti];
                 t.centroid_mm = pred;
                 t.cluster_id = None;
                 t.misses = t.misses.saturating_add(1);
-                push_sample(
-                    &mut t.history,
-                    now_s,
-                    t.centroid_mm,
-                    None,
-                    self.cfg.history_s,
-                );
+                push_sample(&mut t.history, frame.now_s, t.centroid_mm, None, span_s);
             }
         }
+    }
+
+    /// Step 5–6 for track `ti` associated with cluster `c` (`hosted`: the cluster also holds a
+    /// merged track).
+    fn take_cluster(&mut self, ti: usize, frame: &Frame<'_>, c: &Cluster, hosted: bool) {
+        let (dt, now_s) = (frame.dt, frame.now_s);
+        let g = self.cfg.velocity_gain;
+        let span_s = self.cfg.history_s;
+        let t = &mut self.tracks[ti];
+        let extent = c.extent_mm.iter().copied().fold(0.0, f64::max);
+        // A cluster much larger or smaller than the track's last one is a segmentation
+        // change (a merge, a split, a partial view): its centroid jump is not motion.
+        // So is the first and the last frame in which the cluster holds a merged track.
+        let resegmented = hosted != t.hosting
+            || !similar(extent, t.max_extent_mm, SEGMENT_EXTENT_RATIO)
+            || !similar(
+                c.points as f64 * frame.point_weight,
+                t.points as f64 * t.point_weight,
+                SEGMENT_POINTS_RATIO,
+            );
+        // The velocity is measured only between two clean views of the object.
+        let last_seen = t.history.iter().rev().find(|s| s.seen && !s.segmented);
+        let last_was_clean = t
+            .history
+            .iter()
+            .rev()
+            .find(|s| s.seen)
+            .is_some_and(|s| !s.segmented);
+        if let (true, false, true, Some(last)) = (dt > 0.0, resegmented, last_was_clean, last_seen)
+        {
+            // Displacement since the track was last seen, over that time.
+            let gap = (now_s - last.time_s).max(dt);
+            let measured = scale(sub(c.centroid_mm, last.centroid_mm), 1.0 / gap);
+            t.velocity_mm_per_s = add(scale(t.velocity_mm_per_s, 1.0 - g), scale(measured, g));
+        }
+        t.hosting = hosted;
+        t.centroid_mm = c.centroid_mm;
+        t.cluster_id = Some(c.id);
+        t.max_extent_mm = extent;
+        t.points = c.points;
+        t.point_weight = frame.point_weight;
+        t.hits = t.hits.saturating_add(1);
+        t.merged_into = None;
+        t.seen_at(now_s, span_s, resegmented);
+    }
+
+    /// Step 7: tracks that coasted too long are dropped; a merged track lives only as long as
+    /// its host does.
+    fn drop_stale(&mut self) {
         let cfg = &self.cfg;
         self.tracks.retain(|t| {
             let coast = if t.confirmed(cfg) {
@@ -509,24 +567,25 @@ impl Tracker {
             };
             t.misses <= coast
         });
-        // A merged track lives only as long as its host does.
         let alive: Vec<u64> = self.tracks.iter().map(|t| t.track_id).collect();
         for t in &mut self.tracks {
             if t.merged_into.is_some_and(|h| !alive.contains(&h)) {
                 t.merged_into = None;
             }
         }
+    }
 
-        // 6. New tracks for the clusters nobody took.
-        for (ci, c) in clusters.iter().enumerate() {
-            let taken = owner[ci].is_some() || merged.contains(&Some(ci));
+    /// New tracks for the clusters nobody took (step 5: a split's other part).
+    fn start_tracks(&mut self, frame: &Frame<'_>, a: &Assignment, merged: &[Option<usize>]) {
+        for (ci, c) in frame.clusters.iter().enumerate() {
+            let taken = a.owner[ci].is_some() || merged.contains(&Some(ci));
             if taken {
                 continue;
             }
             let mut history = VecDeque::with_capacity(8);
             push_sample(
                 &mut history,
-                now_s,
+                frame.now_s,
                 c.centroid_mm,
                 Some(false),
                 self.cfg.history_s,
@@ -538,11 +597,11 @@ impl Tracker {
                 velocity_mm_per_s: [0.0; 3],
                 max_extent_mm: c.extent_mm.iter().copied().fold(0.0, f64::max),
                 points: c.points,
-                point_weight: det.point_weight,
+                point_weight: frame.point_weight,
                 hits: 1,
                 misses: 0,
-                born_s: now_s,
-                last_seen_s: now_s,
+                born_s: frame.now_s,
+                last_seen_s: frame.now_s,
                 merged_into: None,
                 segmented: false,
                 hosting: false,
@@ -552,6 +611,28 @@ impl Tracker {
             self.next_id += 1;
         }
     }
+}
+
+/// One frame's input to the [`Tracker`]'s steps.
+struct Frame<'a> {
+    /// The clusters that are tracked (large enough, finite centroid).
+    clusters: Vec<&'a Cluster>,
+    /// The detection's [`Detection::point_weight`].
+    point_weight: f64,
+    /// Frame time, s.
+    now_s: f64,
+    /// Time since the previous frame, s (≥ 0).
+    dt: f64,
+}
+
+/// The association of step 3 (amended by step 4).
+struct Assignment {
+    /// Per track, the cluster it took.
+    cluster_of: Vec<Option<usize>>,
+    /// Per cluster, the track that took it.
+    owner: Vec<Option<usize>>,
+    /// Per track, its gate, mm.
+    gates: Vec<f64>,
 }
 
 /// Appends a sample: `seen` = `Some(segmented)` when a cluster was associated, `None` if not.

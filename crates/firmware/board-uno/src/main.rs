@@ -63,7 +63,10 @@ fn TIMER0_COMPA() {
 
 #[avr_device::interrupt(atmega328p)]
 fn USART_RX() {
-    // SAFETY: the interrupt only reads UDR0, which nothing else touches.
+    // SAFETY: `USART0::ptr()` is the chip's fixed USART0 register block, valid for the whole
+    // program; a shared reference to it only reads and writes volatile registers. The interrupt
+    // only reads UDR0, which reads the receive buffer; the main loop's writes to UDR0 go to the
+    // separate transmit buffer, so the two never race on one register.
     let usart = unsafe { &*USART0::ptr() };
     let byte = usart.udr0().read().bits();
     interrupt::free(|cs| {
@@ -101,8 +104,11 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     // Stop the servo pulses at once, then let the watchdog reset the chip (the core starts
     // disarmed and released after reset).
     interrupt::disable();
-    // SAFETY: the program is stopping; nothing else uses Timer1 from here on.
+    // SAFETY: `TC1::ptr()` is the chip's fixed Timer1 register block; interrupts are off and the
+    // main loop never runs again, so this is the only code touching Timer1 from here on.
     let tc1 = unsafe { &*TC1::ptr() };
+    // SAFETY: 0 is TCCR1A's reset value: OC1A/OC1B disconnected from the pins (D9 stops
+    // pulsing), WGM11:10 = 0; every bit of the register is defined.
     tc1.tccr1a().write(|w| unsafe { w.bits(0) });
     loop {}
 }
@@ -121,6 +127,8 @@ impl SetDutyCycle for Timer1Pwm {
 
     fn set_duty_cycle(&mut self, duty: u16) -> Result<(), Infallible> {
         let ocr = duty.min(SERVO_PERIOD_TICKS - 1);
+        // SAFETY: OCR1A is a plain 16-bit compare value (every value is defined); `ocr` is below
+        // TOP (ICR1 = SERVO_PERIOD_TICKS - 1), so the pulse ends inside the period.
         self.0.ocr1a().write(|w| unsafe { w.bits(ocr) });
         Ok(())
     }
@@ -136,6 +144,9 @@ impl FsrAdc for Fsr {
         // ADSC starts a conversion (13 ADC clocks of 125 kHz, ≈ 104 µs) and clears when done.
         self.0
             .adcsra()
+            // SAFETY: sets ADSC (bit 6, start conversion) and writes the other bits back as read
+            // (ADEN and the /128 prescaler stay; ADIF, written back as read, is only cleared, and
+            // its interrupt is off); every bit pattern of ADCSRA is defined.
             .modify(|r, w| unsafe { w.bits(r.bits() | 1 << 6) });
         while self.0.adcsra().read().bits() & 1 << 6 != 0 {}
         Ok(self.0.adc().read().bits() & 0x3ff)
@@ -151,7 +162,8 @@ impl embedded_hal::digital::ErrorType for ButtonD {
 
 impl InputPin for ButtonD {
     fn is_high(&mut self) -> Result<bool, Infallible> {
-        // SAFETY: PIND is read-only input state.
+        // SAFETY: `PORTD::ptr()` is the chip's fixed port D register block; only PIND (the pins'
+        // input levels) is read through it, and nothing writes PIND (a write would toggle PORTD).
         let portd = unsafe { &*PORTD::ptr() };
         Ok(portd.pind().read().bits() & 1 << self.0 != 0)
     }
@@ -169,6 +181,8 @@ impl FrameSink for Uart {
         for &b in bytes {
             // UDRE0: the data register is empty.
             while self.0.ucsr0a().read().bits() & 1 << 5 == 0 {}
+            // SAFETY: UDR0 takes any byte; UDRE0 was just seen set, so the transmit buffer is
+            // free and the write is not lost.
             self.0.udr0().write(|w| unsafe { w.bits(b) });
         }
     }
@@ -180,13 +194,20 @@ fn watchdog_250ms(dp: &Peripherals) {
     avr_device::asm::wdr();
     dp.CPU
         .mcusr()
+        // SAFETY: clears WDRF (bit 3; the flags clear on writing 0) and writes the other reset
+        // flags back as read (writing 1 leaves a flag as it is); every bit pattern is defined.
         .modify(|r, w| unsafe { w.bits(r.bits() & !(1 << 3)) });
     interrupt::free(|_| {
         dp.WDT
             .wdtcsr()
+            // SAFETY: WDCE | WDE, the first half of the timed sequence that allows changing the
+            // watchdog (datasheet §10.9.2); interrupts are off, so the second write follows
+            // within the 4 cycles it requires.
             .write(|w| unsafe { w.bits(1 << 4 | 1 << 3) });
         dp.WDT
             .wdtcsr()
+            // SAFETY: WDE | WDP2: system-reset mode, prescaler 0100 (250 ms at 128 kHz), a
+            // defined setting, written within the timed sequence.
             .write(|w| unsafe { w.bits(1 << 3 | 1 << 2) });
     });
 }
@@ -199,48 +220,68 @@ fn main() -> ! {
     watchdog_250ms(&dp);
 
     // Timer0: CTC, /64, OCR0A = 249 → 1 kHz compare-match interrupt.
+    // SAFETY: TCCR0A = WGM01: CTC mode (2), OC0A/OC0B disconnected; a defined setting.
     dp.TC0.tccr0a().write(|w| unsafe { w.bits(1 << 1) });
+    // SAFETY: OCR0A is a plain 8-bit compare value; 249 gives 250 counts per period.
     dp.TC0.ocr0a().write(|w| unsafe { w.bits(249) });
+    // SAFETY: TCCR0B = CS01 | CS00: clock / 64, WGM02 = 0 (CTC with TOP = OCR0A); defined.
     dp.TC0.tccr0b().write(|w| unsafe { w.bits(0b011) });
+    // SAFETY: TIMSK0 = OCIE0A: the compare-match A interrupt, whose handler (TIMER0_COMPA)
+    // exists; the other interrupts stay off.
     dp.TC0.timsk0().write(|w| unsafe { w.bits(1 << 1) });
 
     // Timer1: fast PWM with TOP = ICR1 (mode 14), /8 → 0.5 µs ticks, 20 ms period; OC1A
     // non-inverting on PB1 (D9).
     dp.TC1
         .icr1()
+        // SAFETY: ICR1 is a plain 16-bit value, here TOP: 40 000 ticks of 0.5 µs = 20 ms.
         .write(|w| unsafe { w.bits(SERVO_PERIOD_TICKS - 1) });
+    // SAFETY: OCR1A is a plain 16-bit compare value: 3000 ticks = 1.5 ms, the stop pulse.
     dp.TC1.ocr1a().write(|w| unsafe { w.bits(3000) });
     dp.TC1
         .tccr1a()
+        // SAFETY: COM1A1 | WGM11: OC1A non-inverting, the low WGM bits of mode 14; defined.
         .write(|w| unsafe { w.bits(1 << 7 | 1 << 1) });
     dp.TC1
         .tccr1b()
+        // SAFETY: WGM13 | WGM12 | CS11: fast PWM with TOP = ICR1 (mode 14), clock / 8; defined.
         .write(|w| unsafe { w.bits(1 << 4 | 1 << 3 | 0b010) });
     dp.PORTB
         .ddrb()
+        // SAFETY: sets DDB1 (PB1 = D9 an output for OC1A), the other pins as they were.
         .modify(|r, w| unsafe { w.bits(r.bits() | 1 << 1) });
 
     // ADC: AVcc reference, channel 0, enabled, /128 (125 kHz).
+    // SAFETY: ADMUX = REFS0: AVcc reference, right-adjusted, channel ADC0; defined.
     dp.ADC.admux().write(|w| unsafe { w.bits(1 << 6) });
+    // SAFETY: ADCSRA = ADEN | ADPS2:0: enabled, clock / 128, no auto-trigger or interrupt.
     dp.ADC.adcsra().write(|w| unsafe { w.bits(1 << 7 | 0b111) });
+    // SAFETY: DIDR0 = ADC0D: the digital input buffer of A0 off (an analogue pin); defined.
     dp.ADC.didr0().write(|w| unsafe { w.bits(1) });
 
     // Buttons: PD2, PD3 inputs with pull-ups.
     dp.PORTD
         .ddrd()
+        // SAFETY: clears DDD2 and DDD3 (inputs), the other pins as they were; defined.
         .modify(|r, w| unsafe { w.bits(r.bits() & !(1 << 2 | 1 << 3)) });
     dp.PORTD
         .portd()
+        // SAFETY: sets PORTD2 and PORTD3 (pull-ups of the two inputs), the others as they were.
         .modify(|r, w| unsafe { w.bits(r.bits() | 1 << 2 | 1 << 3) });
 
     // USART0: double speed, UBRR = F_CPU / (8 · baud) − 1 = 16 (115 200 baud, +2.1 %), 8N1,
     // receiver with its interrupt, transmitter.
     let ubrr = (F_CPU_HZ / (8 * BAUD) - 1) as u16;
+    // SAFETY: UCSR0A = U2X0: double speed; the flag bits written 0 are read-only or cleared.
     dp.USART0.ucsr0a().write(|w| unsafe { w.bits(1 << 1) });
+    // SAFETY: UBRR0 is a 12-bit divider; `ubrr` = 16 fits.
     dp.USART0.ubrr0().write(|w| unsafe { w.bits(ubrr) });
+    // SAFETY: UCSR0C = UCSZ01 | UCSZ00: asynchronous, 8 data bits, no parity, 1 stop bit.
     dp.USART0.ucsr0c().write(|w| unsafe { w.bits(0b11 << 1) });
     dp.USART0
         .ucsr0b()
+        // SAFETY: RXCIE0 | RXEN0 | TXEN0: receiver with its interrupt (USART_RX exists) and
+        // transmitter on, 8-bit frames; a defined setting.
         .write(|w| unsafe { w.bits(1 << 7 | 1 << 4 | 1 << 3) });
 
     let core = GloveCore::new(FirmwareConfig {
@@ -253,7 +294,9 @@ fn main() -> ! {
     let mut tx = Uart(dp.USART0);
     let Ok(mut board) = Board::new(core, servo, Fsr(dp.ADC), ButtonD(2), ButtonD(3), true);
 
-    // SAFETY: every shared state is behind `interrupt::free`.
+    // SAFETY: the state the interrupts share with the main loop (MILLIS, RX) is only ever
+    // accessed inside `interrupt::free` critical sections, and both handlers are set up above,
+    // so enabling interrupts cannot start a data race.
     unsafe { interrupt::enable() };
 
     // The 32-bit tick wraps after 49 days; the core's clock is 64-bit and monotonic.

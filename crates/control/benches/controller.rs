@@ -24,6 +24,7 @@ fn detection(z_mm: f64) -> Detection {
             eigenvalues_mm2: [3000.0, 300.0, 100.0],
             extent_mm: [190.0, 60.0, 36.0],
             bbox_px: [0, 0, 10, 10],
+            near_mm: 0.0,
         }],
         edges: vec![],
         target: Some(Target {

@@ -35,6 +35,7 @@ fn detection(k: u64) -> Detection {
                 eigenvalues_mm2: [900.0, 400.0, 100.0],
                 extent_mm: [110.0, 70.0, 40.0],
                 bbox_px: [0, 0, 10, 10],
+                near_mm: 0.0,
             }
         })
         .collect();

@@ -822,6 +822,7 @@ mod tests {
             eigenvalues_mm2: [100.0; 3],
             extent_mm: [80.0, 60.0, 40.0],
             bbox_px: [0; 4],
+            near_mm: 0.0,
         }
     }
 

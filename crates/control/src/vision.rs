@@ -1188,6 +1188,7 @@ mod tests {
                 eigenvalues_mm2: [1.0, 1.0, 1.0],
                 extent_mm: [80.0, 120.0, 10.0],
                 bbox_px: [0, 0, 1, 1],
+                near_mm: 0.0,
             }],
             edges: vec![],
             target: Some(Target {
@@ -1241,6 +1242,7 @@ mod tests {
                     eigenvalues_mm2: [300.0, 200.0, 100.0],
                     extent_mm: [100.0, 70.0, 60.0],
                     bbox_px: [0, 0, 1, 1],
+                    near_mm: 0.0,
                 })
                 .collect();
             let target = exograsp_core::target::select_target(

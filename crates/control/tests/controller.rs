@@ -32,6 +32,7 @@ fn detection(z_mm: Option<f64>) -> Detection {
                 eigenvalues_mm2: [3000.0, 300.0, 100.0],
                 extent_mm,
                 bbox_px: [0, 0, 10, 10],
+                near_mm: 0.0,
             }],
             edges: vec![],
             target: Some(Target {

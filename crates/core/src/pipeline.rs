@@ -70,6 +70,19 @@ pub struct Detector {
     members: Vec<u32>,
     member_start: Vec<u32>,
     fill: Vec<u32>,
+    depths: Vec<f32>,
+}
+
+/// The [`crate::scene::NEAR_SURFACE_QUANTILE`] nearest-rank percentile of `depths`
+/// (reordered), mm; 0 if empty.
+fn near_quantile(depths: &mut [f32]) -> f64 {
+    if depths.is_empty() {
+        return 0.0;
+    }
+    let n = depths.len();
+    let rank = ((crate::scene::NEAR_SURFACE_QUANTILE * n as f64).ceil() as usize).clamp(1, n);
+    let (_, v, _) = depths.select_nth_unstable_by(rank - 1, f32::total_cmp);
+    f64::from(*v)
 }
 
 fn ms(a: u64, b: u64) -> f64 {
@@ -111,6 +124,7 @@ impl Detector {
             members: Vec::new(),
             member_start: Vec::new(),
             fill: Vec::new(),
+            depths: Vec::new(),
         })
     }
 
@@ -496,8 +510,10 @@ impl Detector {
             let mut lo = [f64::INFINITY; 3];
             let mut hi = [f64::NEG_INFINITY; 3];
             let mut bb = [u32::MAX, u32::MAX, 0u32, 0u32];
+            self.depths.clear();
             for &i in idx {
                 let p = self.cloud.point(i as usize);
+                self.depths.push(p[2] as f32);
                 let q = [p[0] - m.mean[0], p[1] - m.mean[1], p[2] - m.mean[2]];
                 for ax in 0..3 {
                     let s = dot(q, axes[ax]);
@@ -524,6 +540,7 @@ impl Detector {
                 eigenvalues_mm2: [vals[0].max(0.0), vals[1].max(0.0), vals[2].max(0.0)],
                 extent_mm: [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]],
                 bbox_px: bb,
+                near_mm: near_quantile(&mut self.depths),
             });
         }
         for i in 0..det.clusters.len() {
@@ -572,5 +589,23 @@ impl Detector {
     pub fn label_image<'a>(&self, depth: impl Into<DepthView<'a>>, out: &mut Vec<u16>) {
         self.cloud
             .pixel_image(depth, &self.point_labels, LABEL_NONE, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::near_quantile;
+
+    #[test]
+    fn near_quantile_is_the_nearest_rank_fifth_percentile() {
+        assert_eq!(near_quantile(&mut []), 0.0);
+        assert_eq!(near_quantile(&mut [412.0]), 412.0);
+        // 20 values: rank ⌈0.05 · 20⌉ = 1, the smallest.
+        let mut v: Vec<f32> = (0..20).rev().map(|i| 300.0 + i as f32).collect();
+        assert_eq!(near_quantile(&mut v), 300.0);
+        // 100 values: rank 5 (one flying pixel at 50 mm and three at 100 mm are passed over).
+        let mut v: Vec<f32> = (0..96).map(|i| 400.0 + i as f32).collect();
+        v.extend([50.0, 100.0, 100.0, 100.0]);
+        assert_eq!(near_quantile(&mut v), 400.0);
     }
 }

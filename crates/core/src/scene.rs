@@ -59,6 +59,36 @@ pub struct Cluster {
     pub extent_mm: [f64; 3],
     /// Pixel bounding box `[u_min, v_min, u_max, v_max]`, inclusive.
     pub bbox_px: [u32; 4],
+    /// Depth of the cluster's near surface along the optical axis (the direction a wrist
+    /// camera's hand approaches in): the [`NEAR_SURFACE_QUANTILE`] nearest-rank percentile of
+    /// its points' z, mm (0 = not measured: [`Cluster::near_surface_mm`] then estimates it from
+    /// the centroid and the extent). Never below the nearest depth the cloud keeps
+    /// (`cloud.z_min_mm`): a surface nearer than that is cut off.
+    #[serde(default)]
+    pub near_mm: f64,
+}
+
+/// Percentile of the points' depths that [`Cluster::near_mm`] reports: the nearest points of
+/// the visible surface, robust to a few flying pixels and noisy points (up to 5 % of them).
+pub const NEAR_SURFACE_QUANTILE: f64 = 0.05;
+
+impl Cluster {
+    /// Depth of the near surface along the optical axis, mm: [`Cluster::near_mm`] when
+    /// measured, else the centroid's z less half the cluster's extent along the axis (the
+    /// half-depth of its PCA box), never below 0.
+    pub fn near_surface_mm(&self) -> f64 {
+        if self.near_mm.is_finite() && self.near_mm > 0.0 {
+            return self.near_mm;
+        }
+        let z = self.centroid_mm[2];
+        if !z.is_finite() {
+            return 0.0;
+        }
+        let half: f64 = (0..3)
+            .map(|k| 0.5 * self.extent_mm[k] * self.axes[k][2].abs())
+            .sum();
+        (z - half).max(0.0)
+    }
 }
 
 /// An edge of the scene graph G_t: the distance between two cluster centroids.
@@ -157,5 +187,37 @@ impl Detection {
     /// [`Detection::point_weight`].
     pub fn has_size(&self, cluster: &Cluster, min_points: usize) -> bool {
         crate::target::has_size(cluster, min_points, self.point_weight)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cluster(centroid_mm: [f64; 3], near_mm: f64) -> Cluster {
+        Cluster {
+            id: 0,
+            points: 100,
+            centroid_mm,
+            axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            eigenvalues_mm2: [1.0; 3],
+            extent_mm: [100.0, 60.0, 40.0],
+            bbox_px: [0; 4],
+            near_mm,
+        }
+    }
+
+    #[test]
+    fn near_surface_is_measured_or_the_centroid_less_half_the_extent_along_the_axis() {
+        assert_eq!(cluster([0.0, 0.0, 500.0], 470.0).near_surface_mm(), 470.0);
+        // The optical axis is the box's third axis: 500 − 40/2, wherever the centroid.
+        assert!((cluster([0.0, 0.0, 500.0], 0.0).near_surface_mm() - 480.0).abs() < 1e-9);
+        assert!((cluster([200.0, 0.0, 500.0], f64::NAN).near_surface_mm() - 480.0).abs() < 1e-9);
+        // The box turned 45° about y: ½·(100 + 40)·cos 45°.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let mut c = cluster([0.0, 0.0, 300.0], 0.0);
+        c.axes = [[h, 0.0, h], [0.0, 1.0, 0.0], [-h, 0.0, h]];
+        assert!((c.near_surface_mm() - (300.0 - 0.5 * 140.0 * h)).abs() < 1e-9);
+        assert_eq!(cluster([0.0, 0.0, 10.0], 0.0).near_surface_mm(), 0.0);
     }
 }

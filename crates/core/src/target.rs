@@ -84,6 +84,7 @@ mod tests {
             eigenvalues_mm2: [1.0; 3],
             extent_mm: [1.0; 3],
             bbox_px: [0; 4],
+            near_mm: 0.0,
         }
     }
 

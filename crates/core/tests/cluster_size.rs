@@ -79,3 +79,35 @@ fn a_frame_without_a_large_enough_cluster_names_the_minimum_in_its_points() {
         "{reason}"
     );
 }
+
+#[test]
+fn every_cluster_reports_its_near_surface_in_front_of_its_centroid() {
+    let z_min = DetectConfig::default().cloud.z_min_mm;
+    for (depth, intr) in [
+        (
+            common::load_fixture("uois_lab_tabletop/image_0008_depth.png"),
+            common::uois_intrinsics(),
+        ),
+        (
+            common::load_fixture("cleargrasp_real_d435/000000153-opaque-depth-img-mm.png"),
+            common::cleargrasp_intrinsics(),
+        ),
+    ] {
+        let mut det = Detector::new(DetectConfig::default()).unwrap();
+        let r = det.detect(&depth, &intr, &mut NoClock).unwrap();
+        assert!(!r.clusters.is_empty());
+        for c in &r.clusters {
+            let z = c.centroid_mm[2];
+            let diagonal = c.extent_mm.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // In front of the centroid, by at most the diagonal of the cluster's PCA box (its
+            // points and its centroid lie in that box), and not nearer than the cloud's cut.
+            assert!(
+                c.near_mm >= z_min && c.near_mm < z && c.near_mm >= z - diagonal - 1.0,
+                "near {} centroid depth {z} extent {:?}",
+                c.near_mm,
+                c.extent_mm
+            );
+            assert_eq!(c.near_surface_mm(), c.near_mm);
+        }
+    }
+}

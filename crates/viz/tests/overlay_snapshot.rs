@@ -60,6 +60,7 @@ fn scene() -> (DepthImage, Intrinsics, Vec<u16>, Detection) {
         eigenvalues_mm2: [100.0, 50.0, 10.0],
         extent_mm: [40.0, 30.0, 20.0],
         bbox_px: bbox,
+        near_mm: 0.0,
     };
     let dist = (c0[0] * c0[0] + c0[1] * c0[1] + c0[2] * c0[2]).sqrt();
     let det = Detection {

@@ -237,6 +237,7 @@ pub fn detect(objects: &[Object], f: &FrameSpec, rng: &mut Rng, miss_p: f64) -> 
                 eigenvalues_mm2: [e[0] * e[0] / 12.0, e[1] * e[1] / 12.0, e[2] * e[2] / 12.0],
                 extent_mm: e,
                 bbox_px: [0, 0, 1, 1],
+                near_mm: 0.0,
             }
         })
         .collect();

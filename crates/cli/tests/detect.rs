@@ -737,3 +737,106 @@ fn preset_paper_is_the_single_plane_rule_and_the_defaults_find_the_table() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--preset") && err.contains("paper"), "{err}");
 }
+
+/// Colour beside the frames is read and checked, and changes nothing while the detector does
+/// not use it: the JSON lines with and without it are the same (timing aside).
+#[test]
+fn colour_is_read_and_checked_and_the_depth_only_output_stays_the_same() {
+    let dir = fixtures().join("uois_lab_tabletop");
+    let run = |color: &str| {
+        let out = exe()
+            .args(["detect", "--color", color])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let mut rows = lines(&out);
+        for r in &mut rows {
+            r.as_object_mut().unwrap().remove("timing_ms");
+        }
+        rows
+    };
+    let off = run("off");
+    assert_eq!(off.len(), 9);
+    assert_eq!(off, run("require"));
+
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let (w, h) = (64u32, 48u32);
+    write_intrinsics(t, w, h);
+    for name in ["a", "b", "c", "d"] {
+        write_depth16(
+            &t.join(format!("{name}_depth.png")),
+            w,
+            h,
+            &table_with_box(w, h),
+        );
+    }
+    let rgb = |w: u32, h: u32| vec![120u8; (3 * w * h) as usize];
+    let (rgb8, grey8) = (png::ColorType::Rgb, png::ColorType::Grayscale);
+    let eight = png::BitDepth::Eight;
+    write_png(&t.join("a_color.png"), w, h, rgb8, eight, &rgb(w, h));
+    write_png(
+        &t.join("b_color.png"),
+        w,
+        h,
+        grey8,
+        eight,
+        &vec![9u8; (w * h) as usize],
+    );
+    write_png(&t.join("c_color.png"), w, w, rgb8, eight, &rgb(w, w));
+    let detect = |args: &[&str]| {
+        let out = exe()
+            .args([
+                "detect",
+                "--set",
+                "min_valid_points=100",
+                "--set",
+                "prosac.min_support=100",
+            ])
+            .args(["--set", "cloud.decimation=1"])
+            .args(args)
+            .output()
+            .unwrap();
+        (out.status.code(), lines(&out))
+    };
+    let t_arg = t.to_str().unwrap();
+    let (code, rows) = detect(&[t_arg]);
+    assert_eq!(code, Some(1));
+    let status: Vec<&str> = rows.iter().map(|r| r["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["ok", "error", "error", "ok"]);
+    let reason = |i: usize| rows[i]["reason"].as_str().unwrap().to_string();
+    assert!(
+        reason(1).contains("b_color.png") && reason(1).contains("greyscale"),
+        "{}",
+        reason(1)
+    );
+    assert!(
+        reason(2).contains("c_color.png") && reason(2).contains("aspect"),
+        "{}",
+        reason(2)
+    );
+    // A frame without colour when colour is required: its own error, naming what was looked for.
+    let (code, rows) = detect(&[
+        "--color",
+        "require",
+        t.join("d_depth.png").to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(1));
+    let r = rows[0]["reason"].as_str().unwrap();
+    assert!(
+        r.contains("d_depth.png") && r.contains("d_color.jpg"),
+        "{r}"
+    );
+    // The same through a folder source.
+    let (_, rows) = detect(&["--source", &format!("dir:{t_arg}?color=require")]);
+    let status: Vec<&str> = rows.iter().map(|r| r["status"].as_str().unwrap()).collect();
+    assert_eq!(status, ["ok", "error", "error", "error"]);
+    // Off: none of the colour files is read.
+    let (code, _) = detect(&["--color", "off", t_arg]);
+    assert_eq!(code, Some(0));
+}

@@ -229,3 +229,42 @@ fn detect_and_run_accept_live_camera_specs() {
         assert!(!err.contains("not a directory"), "{args:?}: {err}");
     }
 }
+
+/// A recording's colour stream, aligned to depth, is kept as `frame_NNNNNN_color.png` beside each
+/// depth frame, and the folder gives back the same colour as the recording.
+#[test]
+fn a_recorded_folder_keeps_its_colour() {
+    use exograsp_io::source::DepthSource;
+    for name in [
+        "uois_lab_tabletop_color_3frames.bag",
+        "uois_lab_tabletop_color_3frames.db3",
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("frames");
+        let rec = fixtures().join("recordings").join(name);
+        let spec = format!("bag:{}", rec.display());
+        let o = record(&["--source", &spec, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut recording = exograsp_recording::open_source(&spec).unwrap();
+        let mut folder = exograsp_io::FolderSource::open(&out, Default::default()).unwrap();
+        for i in 0..3 {
+            assert!(out.join(format!("frame_{i:06}_color.png")).is_file());
+            let a = recording.next_frame().unwrap().unwrap();
+            let b = folder.next_frame().unwrap().unwrap();
+            assert_eq!(a.depth.data, b.depth.data);
+            assert!(a.color.is_some());
+            assert_eq!(a.color, b.color, "{name} frame {i}");
+        }
+        assert!(folder.next_frame().unwrap().is_none());
+        // Depth only when asked.
+        let out2 = tmp.path().join("depth_only");
+        let o = record(&[
+            "--source",
+            &format!("{spec}?color=off"),
+            "--out",
+            out2.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+        assert!(!out2.join("frame_000000_color.png").exists());
+    }
+}

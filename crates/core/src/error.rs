@@ -46,4 +46,27 @@ pub enum CoreError {
         /// Actual buffer length.
         len: usize,
     },
+    /// Colour buffer length does not match 3 × width × height (RGB, 8 bits per channel).
+    #[error("colour buffer holds {len} bytes but a {width}x{height} RGB image needs {}", 3 * *width as usize * *height as usize)]
+    ColorSize {
+        /// Declared width.
+        width: u32,
+        /// Declared height.
+        height: u32,
+        /// Actual buffer length, bytes.
+        len: usize,
+    },
+    /// A colour image that is not registered to the depth image it comes with (another size:
+    /// resample it onto the depth image's pixel grid first).
+    #[error(
+        "the colour image is {}x{} but the depth image is {}x{}; expected colour registered to \
+         the depth image (same size and pixel grid)",
+        color.0, color.1, depth.0, depth.1
+    )]
+    ColorNotRegistered {
+        /// Colour image size.
+        color: (u32, u32),
+        /// Depth image size.
+        depth: (u32, u32),
+    },
 }

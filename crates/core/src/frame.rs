@@ -204,6 +204,104 @@ impl<'a> DepthView<'a> {
     }
 }
 
+/// A colour image registered to a depth image: row-major RGB, 8 bits per channel, `3 · width ·
+/// height` bytes. *Registered* means its pixel (u, v) sees the point the depth image's pixel
+/// (u, v) measures: same size, same pixel grid (a camera's colour stream aligned to its depth
+/// stream, or a dataset's colour image beside its aligned depth).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColorImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major `[r, g, b]` triples.
+    pub data: Vec<u8>,
+}
+
+impl ColorImage {
+    /// Wraps row-major RGB bytes, checking their length.
+    pub fn new(width: u32, height: u32, data: Vec<u8>) -> Result<Self, CoreError> {
+        check_color_size(width, height, data.len())?;
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// The image as a borrowed [`ColorView`].
+    pub fn view(&self) -> ColorView<'_> {
+        ColorView {
+            width: self.width,
+            height: self.height,
+            data: &self.data,
+        }
+    }
+
+    /// Colour at pixel (u, v).
+    #[inline]
+    pub fn at(&self, u: u32, v: u32) -> [u8; 3] {
+        self.view().at(u, v)
+    }
+}
+
+/// A registered colour image borrowed from memory the caller owns (a NumPy array, a camera
+/// buffer): [`ColorImage`] without owning its bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ColorView<'a> {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major `[r, g, b]` triples, `3 · width · height` bytes.
+    pub data: &'a [u8],
+}
+
+impl<'a> From<&'a ColorImage> for ColorView<'a> {
+    fn from(image: &'a ColorImage) -> Self {
+        image.view()
+    }
+}
+
+impl<'a> ColorView<'a> {
+    /// Borrows row-major RGB bytes, checking their length.
+    pub fn new(width: u32, height: u32, data: &'a [u8]) -> Result<Self, CoreError> {
+        check_color_size(width, height, data.len())?;
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// Colour at pixel (u, v).
+    #[inline]
+    pub fn at(&self, u: u32, v: u32) -> [u8; 3] {
+        let i = 3 * (v as usize * self.width as usize + u as usize);
+        [self.data[i], self.data[i + 1], self.data[i + 2]]
+    }
+
+    /// Checks that this colour image is registered to (has the size of) `depth` and that its
+    /// buffer holds 3 · width · height bytes.
+    pub fn check_registered(&self, depth: &DepthView<'_>) -> Result<(), CoreError> {
+        check_color_size(self.width, self.height, self.data.len())?;
+        if (self.width, self.height) != (depth.width, depth.height) {
+            return Err(CoreError::ColorNotRegistered {
+                color: (self.width, self.height),
+                depth: (depth.width, depth.height),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn check_color_size(width: u32, height: u32, len: usize) -> Result<(), CoreError> {
+    if Some(len) != (width as usize * height as usize).checked_mul(3) {
+        return Err(CoreError::ColorSize { width, height, len });
+    }
+    Ok(())
+}
+
 /// The checks of [`DepthImage::new`] and [`DepthView::new`]: `len` = width × height values and a
 /// finite, positive depth unit.
 fn check_size_and_unit(
@@ -228,6 +326,27 @@ fn check_size_and_unit(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_color_view_checks_its_length_and_registration() {
+        let rgb: Vec<u8> = (0..18).collect();
+        let c = ColorImage::new(3, 2, rgb.clone()).unwrap();
+        assert_eq!(c.at(1, 1), [12, 13, 14]);
+        assert_eq!(ColorView::new(3, 2, &rgb).unwrap(), c.view());
+        assert!(matches!(
+            ColorView::new(3, 2, &rgb[..17]),
+            Err(CoreError::ColorSize { len: 17, .. })
+        ));
+        let depth = vec![0u16; 6];
+        let d = DepthView::new(3, 2, 0.001, &depth).unwrap();
+        c.view().check_registered(&d).unwrap();
+        let d = DepthView::new(2, 3, 0.001, &depth).unwrap();
+        let e = c.view().check_registered(&d).unwrap_err();
+        assert!(
+            e.to_string().contains("3x2") && e.to_string().contains("2x3"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn a_view_checks_what_an_image_checks() {

@@ -39,7 +39,7 @@ pub mod target;
 
 pub use config::DetectConfig;
 pub use error::CoreError;
-pub use frame::{DepthImage, DepthView, Intrinsics};
+pub use frame::{ColorImage, ColorView, DepthImage, DepthView, Intrinsics};
 pub use pipeline::{Clock, Detector, NoClock};
 pub use scene::{Cluster, Detection, Edge, Plane, PlaneFit, StageTimes, Status, Target};
 

@@ -5,7 +5,7 @@ use crate::config::{CloudConfig, ClusterMeasure, DetectConfig};
 use crate::dbscan::{Dbscan, NOISE};
 use crate::density::Density;
 use crate::error::CoreError;
-use crate::frame::{DepthView, Intrinsics};
+use crate::frame::{ColorView, DepthView, Intrinsics};
 use crate::grid::Grid;
 use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
@@ -196,7 +196,33 @@ impl Detector {
         intrinsics: &Intrinsics,
         clock: &mut dyn Clock,
     ) -> Result<Detection, CoreError> {
+        self.detect_frame(depth.into(), None, intrinsics, clock)
+    }
+
+    /// [`Detector::detect`] with the frame's colour, registered to `depth` (same size and pixel
+    /// grid; an error otherwise), for the steps that use colour; `None` is a depth-only frame,
+    /// exactly as [`Detector::detect`].
+    pub fn detect_with_color<'a, 'b>(
+        &mut self,
+        depth: impl Into<DepthView<'a>>,
+        color: Option<ColorView<'b>>,
+        intrinsics: &Intrinsics,
+        clock: &mut dyn Clock,
+    ) -> Result<Detection, CoreError> {
         let depth = depth.into();
+        if let Some(c) = &color {
+            c.check_registered(&depth)?;
+        }
+        self.detect_frame(depth, color, intrinsics, clock)
+    }
+
+    fn detect_frame(
+        &mut self,
+        depth: DepthView<'_>,
+        _color: Option<ColorView<'_>>,
+        intrinsics: &Intrinsics,
+        clock: &mut dyn Clock,
+    ) -> Result<Detection, CoreError> {
         depth.check_intrinsics(intrinsics)?;
         if depth.data.len() != depth.width as usize * depth.height as usize {
             return Err(CoreError::DepthSize {

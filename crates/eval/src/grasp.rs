@@ -225,6 +225,7 @@ pub fn evaluate_sequence(dir: &Path, cfg: &GraspEvalConfig) -> Result<SequenceOu
         dir: dir.to_path_buf(),
         intrinsics: None,
         depth_unit_m: None,
+        color: Default::default(),
     });
     options.fps = Some(first.fps);
     options.virtual_time = true;

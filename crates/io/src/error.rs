@@ -65,6 +65,29 @@ pub enum FormatError {
     /// a PNG's `depth_unit_m` text chunk).
     #[error("invalid depth unit {0}; expected a finite number of metres per unit > 0")]
     DepthUnit(String),
+    /// A file that is not the colour image expected (a greyscale image, another format).
+    #[error("expected a colour (RGB) image (PNG or JPEG), got {got}")]
+    ColorFormat {
+        /// What the bytes hold.
+        got: String,
+    },
+    /// A JPEG that is truncated or corrupt.
+    #[error("not a readable JPEG (truncated or corrupt?): {0}")]
+    Jpeg(String),
+    /// A colour image whose aspect ratio differs from its depth image's: it cannot be the same
+    /// view at another resolution, so it cannot be registered by scaling.
+    #[error(
+        "colour image is {}x{} but the depth image is {}x{} (another aspect ratio); expected \
+         colour registered to the depth image: the same size, or the same view at another \
+         resolution (same aspect ratio)",
+        color.0, color.1, depth.0, depth.1
+    )]
+    ColorAspect {
+        /// Colour image size.
+        color: (u32, u32),
+        /// Depth image size.
+        depth: (u32, u32),
+    },
     /// The PNG encoder failed.
     #[error("cannot encode PNG: {0}")]
     Encode(String),

@@ -8,25 +8,31 @@
 //! - **Depth unit**: [`FolderOptions::depth_unit_m`], else the intrinsics entry's (`mm_per_unit`,
 //!   `depth_scale`, …), else what the file says ([`crate::depth`]).
 //! - **Timestamps**: from `timestamps.txt` in the directory, else `frame_number / fps`.
+//! - **Colour** ([`FolderOptions::color`]): the colour image beside each frame
+//!   ([`crate::color::find_color_for`]: `NAME_depth.png` → `NAME_color.png|jpg`), registered to
+//!   the depth image ([`crate::color::register_to`]: same size as is, same aspect ratio
+//!   resampled, another aspect ratio refused).
 //!
 //! `timestamps.txt`: one line per frame; blank lines and lines starting with `#` are skipped.
 //! Either every line is `FILENAME TIMESTAMP_S` (TUM's `TIMESTAMP_S FILENAME` order is also
-//! recognised), which lists the frames, or every line is a single `TIMESTAMP_S`, which applies to
+//! recognised, and `exograsp record`'s `FILENAME FRAME_NUMBER TIMESTAMP_S`), which lists the frames, or every line is a single `TIMESTAMP_S`, which applies to
 //! the directory's frames in order and must have one line per frame. Timestamps are seconds and
 //! must increase strictly.
 //!
 //! A listed frame that is missing, one that cannot be read, one without intrinsics or one whose
-//! size differs from its intrinsics is a recoverable [`SourceError`] naming the file; the next call
-//! goes on with the next frame.
+//! size differs from its intrinsics is a recoverable [`SourceError`] naming the file; so is one
+//! whose colour image is unreadable, greyscale or of another aspect ratio, and (with
+//! [`ColorMode::Require`]) one without a colour image. The next call goes on with the next frame.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use crate::color::{color_candidates, find_color_for, read_color_registered};
 use crate::depth::read_depth;
 use crate::error::IoError;
 use crate::frames::list_depth_frames;
 use crate::intrinsics::{intrinsics_candidates, read_intrinsics, IntrinsicsEntry, IntrinsicsFile};
-use crate::source::{DepthSource, Frame, SourceError};
+use crate::source::{ColorMode, DepthSource, Frame, SourceError};
 
 /// Playback rate used for timestamps when neither `fps` nor `timestamps.txt` is given, Hz
 /// (the RealSense default depth profile).
@@ -45,6 +51,8 @@ pub struct FolderOptions {
     /// Playback rate for timestamps when the folder has no `timestamps.txt`, Hz;
     /// `None` = [`DEFAULT_FPS`].
     pub fps: Option<f64>,
+    /// Whether to read each frame's colour image.
+    pub color: ColorMode,
 }
 
 #[derive(Debug, Clone)]
@@ -235,15 +243,51 @@ impl FolderSource {
             .check_intrinsics(&k.intrinsics)
             .map_err(|e| fail(e.to_string()))?;
         k.mask_invalid(&mut depth);
+        let color = self
+            .color_for(&entry.path, depth.width, depth.height)
+            .map_err(fail)?;
         Ok(Frame {
             depth,
             intrinsics: k.intrinsics,
+            color,
             frame_number: index as u64,
             timestamp_s: entry
                 .timestamp_s
                 .unwrap_or(index as f64 / self.nominal_fps_for_synthesis()),
             origin,
         })
+    }
+
+    /// The colour image of the frame at `path`, registered to its `width` × `height` depth.
+    fn color_for(
+        &self,
+        path: &Path,
+        width: u32,
+        height: u32,
+    ) -> Result<Option<exograsp_core::ColorImage>, String> {
+        if !self.options.color.wanted() {
+            return Ok(None);
+        }
+        match find_color_for(path) {
+            Some(c) => read_color_registered(&c, width, height)
+                .map(Some)
+                .map_err(|e| format!("colour image: {e}")),
+            None if self.options.color == ColorMode::Require => {
+                let looked: Vec<String> = color_candidates(path)
+                    .iter()
+                    .filter_map(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect();
+                Err(format!(
+                    "no colour image beside it (colour is required); looked for {}",
+                    if looked.is_empty() {
+                        "nothing: the file name has no `depth` to replace by `color`".into()
+                    } else {
+                        looked.join(", ")
+                    }
+                ))
+            }
+            None => Ok(None),
+        }
     }
 
     fn nominal_fps_for_synthesis(&self) -> f64 {
@@ -295,6 +339,19 @@ fn parse_timestamps(path: &Path, text: &str) -> Result<Timestamps, IoError> {
                     bad(line_no, format!("'{t}': expected a timestamp in seconds"))
                 })?;
                 plain.push(t);
+                t
+            }
+            // `exograsp record`'s form: `FILENAME FRAME_NUMBER TIMESTAMP_S` (the frame number
+            // is the source's; the folder numbers its frames 0, 1, 2 …).
+            [a, n, b] if n.parse::<u64>().is_ok() && number(b).is_some() && number(a).is_none() => {
+                let t = number(b).unwrap_or_default();
+                if Path::new(a).is_absolute() || a.split(['/', '\\']).any(|c| c == "..") {
+                    return Err(bad(
+                        line_no,
+                        format!("'{a}': expected a file name inside the folder"),
+                    ));
+                }
+                named.push(((*a).to_owned(), t));
                 t
             }
             [a, b] => {
@@ -485,6 +542,26 @@ mod tests {
     }
 
     #[test]
+    fn timestamps_as_exograsp_record_writes_them() {
+        let dir = folder(&[("a_depth.png", 4, 3, 7), ("b_depth.png", 4, 3, 7)]);
+        std::fs::write(
+            dir.path().join(TIMESTAMPS_FILE),
+            "# file frame_number timestamp_s\nb_depth.png 17 0.5\na_depth.png 18 0.6\n",
+        )
+        .unwrap();
+        let mut src = FolderSource::open(dir.path(), FolderOptions::default()).unwrap();
+        let got: Vec<(String, u64, f64)> = drain(&mut src)
+            .into_iter()
+            .map(|f| {
+                let f = f.unwrap();
+                (f.origin, f.frame_number, f.timestamp_s)
+            })
+            .collect();
+        assert!(got[0].0.ends_with("b_depth.png") && got[1].0.ends_with("a_depth.png"));
+        assert_eq!((got[0].1, got[0].2, got[1].1, got[1].2), (0, 0.5, 1, 0.6));
+    }
+
+    #[test]
     fn plain_timestamps_apply_in_order() {
         let dir = folder(&[("a_depth.png", 4, 3, 7), ("b_depth.png", 4, 3, 7)]);
         std::fs::write(dir.path().join(TIMESTAMPS_FILE), "0.25\n0.5\n").unwrap();
@@ -510,6 +587,7 @@ mod tests {
             ("a.png 1\n2\n", ":2:", "mixes"),
             ("a.png b.png\n", ":1:", "FILENAME TIMESTAMP_S"),
             ("a b c\n", ":1:", "expected"),
+            ("a.png x 1\n", ":1:", "expected"),
             ("../a.png 1\n", ":1:", "inside the folder"),
             ("# nothing\n", ":0:", "no timestamps"),
             ("nan\n", ":1:", "expected a timestamp"),
@@ -558,5 +636,62 @@ mod tests {
         );
         assert_eq!(f.depth.valid_pixels(), 282_851);
         assert_eq!(f.intrinsics.fx, 612.937);
+        let c = f.color.expect("the fixture has colour");
+        assert_eq!((c.width, c.height), (640, 480));
+    }
+
+    #[test]
+    fn colour_beside_a_frame_is_read_registered_or_refused_naming_the_file() {
+        use crate::color::write_color_png;
+        use exograsp_core::ColorImage;
+        let dir = folder(&[
+            ("a_depth.png", 4, 3, 7),
+            ("b_depth.png", 4, 3, 7),
+            ("c_depth.png", 4, 3, 7),
+            ("d_depth.png", 4, 3, 7),
+            ("e_depth.png", 4, 3, 7),
+        ]);
+        let rgb = |w: u32, h: u32| ColorImage::new(w, h, vec![90; (3 * w * h) as usize]).unwrap();
+        let p = dir.path();
+        write_color_png(p.join("a_color.png"), &rgb(4, 3), Overwrite::Refuse).unwrap();
+        // The same view at twice the resolution: resampled onto the depth grid.
+        write_color_png(p.join("b_color.png"), &rgb(8, 6), Overwrite::Refuse).unwrap();
+        // Another aspect ratio cannot be registered by scaling.
+        write_color_png(p.join("c_color.png"), &rgb(4, 4), Overwrite::Refuse).unwrap();
+        // Greyscale where colour is expected.
+        write_depth_png(p.join("d_color.png"), &depth(4, 3, 1), Overwrite::Refuse).unwrap();
+        let mut src = FolderSource::open(p, FolderOptions::default()).unwrap();
+        let got = drain(&mut src);
+        assert_eq!(got[0].as_ref().unwrap().color, Some(rgb(4, 3)));
+        assert_eq!(got[1].as_ref().unwrap().color, Some(rgb(4, 3)));
+        let e = got[2].as_ref().unwrap_err();
+        assert!(
+            e.recoverable && e.message.contains("c_color.png") && e.message.contains("aspect"),
+            "{e}"
+        );
+        let e = got[3].as_ref().unwrap_err();
+        assert!(
+            e.message.contains("d_color.png") && e.message.contains("greyscale"),
+            "{e}"
+        );
+        // No colour beside e: depth only, unless colour is required.
+        assert_eq!(got[4].as_ref().unwrap().color, None);
+        let required = FolderOptions {
+            color: ColorMode::Require,
+            ..Default::default()
+        };
+        let got = drain(&mut FolderSource::open(p, required).unwrap());
+        let e = got[4].as_ref().unwrap_err();
+        assert!(
+            e.message.contains("no colour image") && e.message.contains("e_color.jpg"),
+            "{e}"
+        );
+        // Off: nothing is read, bad colour files included.
+        let off = FolderOptions {
+            color: ColorMode::Off,
+            ..Default::default()
+        };
+        let got = drain(&mut FolderSource::open(p, off).unwrap());
+        assert!(got.iter().all(|f| f.as_ref().unwrap().color.is_none()));
     }
 }

@@ -6,6 +6,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`color`] | colour images registered to depth: read 8-bit RGB from PNG / JPEG, find it beside a depth frame, resample, write PNG |
 //! | [`depth`] | depth images M_t(u, v): read 16-bit PNG / `.npy`, write 16-bit PNG |
 //! | [`npy`] | the `.npy` decoder (v1–v3, 2-D, `<u2` / `<f4` / `<f8`) |
 //! | [`intrinsics`] | intrinsics Φ (eq. 2) from RealSense, Open3D, UOIS and the project's JSON forms |
@@ -21,6 +22,7 @@
 #![deny(missing_docs)]
 
 mod atomic;
+pub mod color;
 pub mod depth;
 pub mod error;
 pub mod folder;
@@ -35,6 +37,7 @@ pub mod source;
 mod testutil;
 
 pub use atomic::{write_atomic, Overwrite};
+pub use color::{find_color_for, read_color, read_color_registered, write_color_png};
 pub use depth::{read_depth, read_depth_with_info, write_depth_png};
 pub use error::{FormatError, IoError};
 pub use folder::{FolderOptions, FolderSource};

@@ -384,6 +384,7 @@ pub fn decode_frame(b: &[u8], origin: &str) -> Result<DecodedFrame, CodecError> 
         frame: Frame {
             depth,
             intrinsics,
+            color: None,
             frame_number,
             timestamp_s,
             origin: format!("{origin}#{frame_number}"),
@@ -410,6 +411,7 @@ mod tests {
                 cx: w as f64 / 2.0,
                 cy: h as f64 / 2.0,
             },
+            color: None,
             frame_number: 42,
             timestamp_s: 1.25,
             origin: "test".into(),

@@ -44,6 +44,7 @@ fn frame(n: u64) -> Frame {
             cx: 32.0,
             cy: 24.0,
         },
+        color: None,
         frame_number: n,
         timestamp_s: n as f64 / 30.0,
         origin: "test".into(),

@@ -81,6 +81,7 @@ fn sim_frame(
         exograsp_io::source::Frame {
             depth: f.depth,
             intrinsics,
+            color: None,
             frame_number: number,
             timestamp_s,
             origin,

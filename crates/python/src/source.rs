@@ -213,6 +213,7 @@ pub fn load_frame(
         Frame {
             depth,
             intrinsics: intr,
+            color: None,
             frame_number: 0,
             timestamp_s: 0.0,
             origin,

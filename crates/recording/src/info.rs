@@ -65,6 +65,9 @@ pub struct RecordingInfo {
     pub duration_s: Option<f64>,
     /// librealsense's file-format version (`/file_version`), if recorded.
     pub file_version: Option<u32>,
+    /// The colour stream aligned to the depth frames, if the recording has one and colour was
+    /// asked for.
+    pub color: Option<crate::color::ColorStream>,
 }
 
 impl RecordingInfo {
@@ -97,6 +100,7 @@ impl RecordingInfo {
         Ok(Frame {
             depth,
             intrinsics: self.intrinsics,
+            color: None,
             frame_number,
             timestamp_s,
             origin: format!("bag:{}#{frame_number}", self.path.display()),

@@ -5,7 +5,10 @@
 //! - ROS 1 `.bag` (librealsense ≤ 2.56, RealSense Viewer, `rs-record`): bag v2.0 records with
 //!   uncompressed or LZ4 chunks ([`ros1::BagSource`]);
 //! - ROS 2 `.db3` (librealsense ≥ 2.57): SQLite with CDR messages, raw or `compressedDepth png`
-//!   depth images ([`ros2::Db3Source`]).
+//!   depth images ([`ros2::Db3Source`]);
+//!
+//! with their colour stream, when they have one, paired with each depth frame and aligned to it
+//! as librealsense's `rs2::align` does ([`color`], [`align`]): `Frame::color`.
 //!
 //! [`Recording::open`] tells the two apart by their first bytes. Frames keep the recording's own
 //! frame numbers and timestamps. A truncated or damaged file yields every frame before the damage,
@@ -17,7 +20,9 @@
 //! reconnection with backoff, duplicate dropping, rate) is pure and built in every build.
 #![deny(missing_docs)]
 
+pub mod align;
 pub mod bag;
+pub mod color;
 pub mod error;
 pub mod info;
 pub mod live;
@@ -31,7 +36,7 @@ pub mod wire;
 use std::io::Read;
 use std::path::Path;
 
-use exograsp_io::source::{DepthSource, Frame, SourceError};
+use exograsp_io::source::{split_path_options, ColorMode, DepthSource, Frame, SourceError};
 
 pub use error::{ErrorKind, RecordingError};
 pub use info::{Format, RecordingInfo, StreamProfile};
@@ -50,10 +55,15 @@ impl Recording {
     /// Opens a `.bag` or `.db3` recording, choosing the reader by the file's magic bytes
     /// (`#ROSBAG V2.0` or `SQLite format 3`), and reads its depth stream's description.
     pub fn open(path: impl AsRef<Path>) -> Result<Self, RecordingError> {
+        Self::open_with(path, ColorMode::Auto)
+    }
+
+    /// [`Recording::open`], reading the colour stream (aligned to depth) as `color` says.
+    pub fn open_with(path: impl AsRef<Path>, color: ColorMode) -> Result<Self, RecordingError> {
         let path = path.as_ref();
         let inner = match sniff(path)? {
-            Format::Ros1Bag => Inner::Bag(Box::new(ros1::BagSource::open(path)?)),
-            Format::Ros2Db3 => Inner::Db3(Box::new(ros2::Db3Source::open(path)?)),
+            Format::Ros1Bag => Inner::Bag(Box::new(ros1::BagSource::open_with(path, color)?)),
+            Format::Ros2Db3 => Inner::Db3(Box::new(ros2::Db3Source::open_with(path, color)?)),
         };
         Ok(Self { inner })
     }
@@ -106,9 +116,9 @@ pub fn sniff(path: &Path) -> Result<Format, RecordingError> {
 
 /// Opens a depth source from the CLI's `--source` syntax:
 ///
-/// - `bag:FILE` — a RealSense recording, `.bag` or `.db3` (told apart by content), read in pure
-///   Rust;
-/// - `dir:PATH` — a frame folder (`exograsp_io`'s folder reader);
+/// - `bag:FILE[?color=MODE]` — a RealSense recording, `.bag` or `.db3` (told apart by content),
+///   read in pure Rust, with its colour stream aligned to depth ([`color`], [`align`]);
+/// - `dir:PATH[?color=MODE]` — a frame folder (`exograsp_io`'s folder reader);
 /// - `realsense`, `realsense:SERIAL`, `realsense[:SERIAL]?key=value&…` — a live camera (options
 ///   in [`live::spec`]: `width`, `height`, `fps`, `rate`, `timeout_ms`, `reset`, `reconnect`);
 /// - `realsense-bag:FILE` — a recording played by librealsense's own playback device.
@@ -134,10 +144,15 @@ pub fn open_source(spec: &str) -> Result<Box<dyn DepthSource>, SourceError> {
         }
     }
     let (kind, arg) = spec.split_once(':').unwrap_or((spec, ""));
+    let (arg, color) = split_path_options(arg).map_err(fail)?;
     match kind {
-        "bag" if !arg.is_empty() => Ok(Box::new(Recording::open(arg)?)),
+        "bag" if !arg.is_empty() => Ok(Box::new(Recording::open_with(arg, color)?)),
         "dir" if !arg.is_empty() => {
-            let folder = exograsp_io::folder::FolderSource::open(arg, Default::default())
+            let options = exograsp_io::folder::FolderOptions {
+                color,
+                ..Default::default()
+            };
+            let folder = exograsp_io::folder::FolderSource::open(arg, options)
                 .map_err(|e| fail(e.to_string()))?;
             Ok(Box::new(folder))
         }

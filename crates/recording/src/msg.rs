@@ -203,6 +203,12 @@ pub enum PixelError {
     /// The compressed payload could not be decoded.
     #[error("{0}")]
     Compressed(String),
+    /// Not an 8-bit colour encoding.
+    #[error(
+        "unsupported colour encoding `{0}` (expected `rgb8`, `bgr8`, `rgba8` or `bgra8`, or a \
+         PNG / JPEG compressed colour image)"
+    )]
+    ColorEncoding(String),
 }
 
 /// Whether `encoding` names 16-bit single-channel depth.
@@ -213,12 +219,9 @@ pub fn is_depth16(encoding: &str) -> bool {
     )
 }
 
-/// Row-major `u16` depth values of a raw 16-bit `Image`.
-pub fn image_depth(img: &Image<'_>) -> Result<Vec<u16>, PixelError> {
-    if !is_depth16(&img.encoding) {
-        return Err(PixelError::Encoding(img.encoding.clone()));
-    }
-    let row_bytes = u64::from(img.width) * 2;
+/// Checks that an `Image`'s row stride and buffer hold its rows of `bytes_per_pixel`-byte pixels.
+fn check_rows(img: &Image<'_>, bytes_per_pixel: u64) -> Result<(), PixelError> {
+    let row_bytes = u64::from(img.width) * bytes_per_pixel;
     let needed = if img.height == 0 {
         0
     } else {
@@ -233,6 +236,15 @@ pub fn image_depth(img: &Image<'_>) -> Result<Vec<u16>, PixelError> {
             have: img.data.len(),
         });
     }
+    Ok(())
+}
+
+/// Row-major `u16` depth values of a raw 16-bit `Image`.
+pub fn image_depth(img: &Image<'_>) -> Result<Vec<u16>, PixelError> {
+    if !is_depth16(&img.encoding) {
+        return Err(PixelError::Encoding(img.encoding.clone()));
+    }
+    check_rows(img, 2)?;
     let (w, step) = (img.width as usize, img.step as usize);
     let mut out = Vec::with_capacity(w * img.height as usize);
     for row in 0..img.height as usize {
@@ -252,6 +264,83 @@ pub fn image_depth(img: &Image<'_>) -> Result<Vec<u16>, PixelError> {
         }
     }
     Ok(out)
+}
+
+/// `geometry_msgs/Transform` (ROS 1): translation (m) and rotation quaternion (x, y, z, w).
+pub fn ros1_transform(bytes: &[u8]) -> Result<([f64; 3], [f64; 4]), WireError> {
+    let mut r = WireReader::ros1(bytes);
+    let t = r.f64_array::<3>("translation")?;
+    let q = r.f64_array::<4>("rotation")?;
+    Ok((t, q))
+}
+
+/// Channels and their order of an 8-bit colour encoding: (bytes per pixel, BGR order).
+fn color_layout(encoding: &str) -> Option<(usize, bool)> {
+    match encoding.to_ascii_lowercase().as_str() {
+        "rgb8" => Some((3, false)),
+        "bgr8" => Some((3, true)),
+        "rgba8" => Some((4, false)),
+        "bgra8" => Some((4, true)),
+        _ => None,
+    }
+}
+
+/// Row-major RGB bytes (3 per pixel) of a raw colour `Image` (`rgb8`, `bgr8`, `rgba8`, `bgra8`;
+/// the row stride honoured, alpha dropped).
+pub fn image_rgb(img: &Image<'_>) -> Result<Vec<u8>, PixelError> {
+    let (bpp, bgr) = color_layout(&img.encoding)
+        .ok_or_else(|| PixelError::ColorEncoding(img.encoding.clone()))?;
+    check_rows(img, bpp as u64)?;
+    let (w, step) = (img.width as usize, img.step as usize);
+    let mut out = Vec::with_capacity(3 * w * img.height as usize);
+    for row in 0..img.height as usize {
+        for px in img.data[row * step..row * step + bpp * w].chunks_exact(bpp) {
+            if bgr {
+                out.extend_from_slice(&[px[2], px[1], px[0]]);
+            } else {
+                out.extend_from_slice(&px[..3]);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `(width, height, RGB bytes)` of a compressed colour `CompressedImage` (`rgb8; png compressed
+/// bgr8`, what librealsense ≥ 2.57 writes to `.db3`, or JPEG): the payload is decoded as the PNG
+/// or JPEG it is (a PNG / JPEG stores its own channel order, RGB once decoded).
+pub fn compressed_rgb(img: &CompressedImage<'_>) -> Result<(u32, u32, Vec<u8>), PixelError> {
+    let format = img.format.to_ascii_lowercase();
+    if !(format.contains("png") || format.contains("jpeg") || format.contains("jpg")) {
+        return Err(PixelError::ColorEncoding(img.format.clone()));
+    }
+    let c = exograsp_io::color::decode_color(img.data)
+        .map_err(|e| PixelError::Compressed(format!("`{}` payload: {e}", img.format)))?;
+    Ok((c.width, c.height, c.data))
+}
+
+/// The extrinsics in librealsense's `.db3` string form,
+/// `rotation=r0,…,r8;translation=t0,t1,t2` (rotation column-major, translation in metres).
+pub fn kv_extrinsics(text: &str) -> Result<crate::align::Extrinsics, String> {
+    let numbers = |key: &str, n: usize| -> Result<Vec<f32>, String> {
+        let v = kv_lookup(text, key).ok_or_else(|| format!("`{text}` has no `{key}`"))?;
+        let xs: Vec<f32> = v
+            .split(',')
+            .map(|x| x.trim().parse::<f32>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| format!("`{key}={v}`: expected {n} numbers"))?;
+        if xs.len() != n || !xs.iter().all(|x| x.is_finite()) {
+            return Err(format!("`{key}={v}`: expected {n} finite numbers"));
+        }
+        Ok(xs)
+    };
+    let r = numbers("rotation", 9)?;
+    let t = numbers("translation", 3)?;
+    let mut rotation = [0f32; 9];
+    rotation.copy_from_slice(&r);
+    Ok(crate::align::Extrinsics {
+        rotation,
+        translation: [t[0], t[1], t[2]],
+    })
 }
 
 /// Size of the `compressed_depth_image_transport` config header (an `int32` format and two
@@ -403,6 +492,36 @@ mod tests {
         assert_eq!(kv_lookup(s, "fx"), Some("612.937012"));
         assert_eq!(kv_lookup(s, "model"), Some("Brown Conrady"));
         assert_eq!(kv_lookup(s, "fy"), None);
+    }
+
+    #[test]
+    fn colour_images_in_every_channel_order() {
+        let data = [1, 2, 3, 4, 5, 6, 0xEE, 7, 8, 9, 10, 11, 12, 0xEE];
+        let mut img = Image {
+            header: Header {
+                seq: None,
+                stamp_s: 0.0,
+            },
+            height: 2,
+            width: 2,
+            encoding: "rgb8".into(),
+            is_bigendian: false,
+            step: 7,
+            data: &data,
+        };
+        assert_eq!(
+            image_rgb(&img).unwrap(),
+            vec![1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12]
+        );
+        img.encoding = "BGR8".into();
+        assert_eq!(image_rgb(&img).unwrap()[..3], [3, 2, 1]);
+        img.encoding = "mono8".into();
+        assert!(matches!(image_rgb(&img), Err(PixelError::ColorEncoding(_))));
+        img.encoding = "rgba8".into();
+        assert!(matches!(image_rgb(&img), Err(PixelError::Size { .. })));
+        let e = kv_extrinsics("rotation=1,0,0,0,1,0,0,0,1;translation=0.015,0,0").unwrap();
+        assert_eq!(e.translation, [0.015, 0.0, 0.0]);
+        assert!(kv_extrinsics("rotation=1,0,0;translation=0,0,0").is_err());
     }
 
     #[test]

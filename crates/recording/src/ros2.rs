@@ -9,12 +9,21 @@
 //! (`std_msgs/msg/String`, `width=…;fx=…;ppx=…`) and/or `…/image/camera_info`
 //! (`sensor_msgs/msg/CameraInfo`), `…/info` (`encoding=Z16;fps=10`) and
 //! `/device_<d>/sensor_<s>/option/Depth_Units/value` (`std_msgs/msg/String`, metres per unit).
+//!
+//! Colour (unless asked for none): `…/Color_<n>/image/data/compressed`
+//! (`sensor_msgs/msg/CompressedImage`, `rgb8; png compressed bgr8`) or `…/Color_<n>/image/data`
+//! (`sensor_msgs/msg/Image`) of the same device, its `…/image/metadata` timestamps, its
+//! intrinsics (`…/Color_<n>/camera_info` string or `…/image/camera_info`), and the streams' poses
+//! `…/<Stream>_<n>/tf/ref_<k>` (`rotation=…;translation=…`, reference → stream), paired with the
+//! depth frames and aligned to them ([`crate::color`]).
 
 use std::path::Path;
 
-use exograsp_io::source::Frame;
+use exograsp_io::source::{ColorMode, Frame};
 use rusqlite::{Connection, OpenFlags, OptionalExtension};
 
+use crate::align::Extrinsics;
+use crate::color::{stream_intrinsics, ColorStream};
 use crate::error::{ErrorKind, RecordingError};
 use crate::info::{intrinsics_from, Format, RecordingInfo, StreamProfile};
 use crate::msg::{self, Serialization};
@@ -46,11 +55,20 @@ pub struct Db3Source {
     /// Length of the file, bytes.
     file_len: u64,
     finished: bool,
+    /// The colour frames: (timestamp s, message row id, payload), by timestamp.
+    color_index: Vec<(f64, i64)>,
+    color_payload: Payload,
 }
 
 impl Db3Source {
-    /// Opens `path` read-only and reads the depth stream's description.
+    /// Opens `path` read-only and reads the depth stream's description, with its colour stream
+    /// where it has one.
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
+        Self::open_with(path, ColorMode::Auto)
+    }
+
+    /// [`Db3Source::open`], reading colour as `color` says.
+    pub fn open_with(path: &Path, color: ColorMode) -> Result<Self, RecordingError> {
         let err = |kind| RecordingError::new(path, kind);
         let sql = |e: rusqlite::Error| err(ErrorKind::Sqlite(e.to_string()));
         let (file_len, truncated) = check_length(path)?;
@@ -150,24 +168,21 @@ impl Db3Source {
         // Intrinsics: librealsense's per-stream `key=value` string, else a sensor_msgs CameraInfo.
         let kv_topic = format!("{base}/camera_info");
         let ci_topic = format!("{base}/image/camera_info");
-        let (intrinsics, distortion_model, distortion_coeffs) = if let Some(d) =
-            first_of(&kv_topic)?
+        let (intrinsics, distortion_model, distortion_coeffs) = match stream_intrinsics_of(
+            first_of(&kv_topic)?,
+            &kv_topic,
+            first_of(&ci_topic)?,
+            &ci_topic,
+        )
+        .map_err(|(t, e)| bad(&t, e))?
         {
-            let text = msg::string(Serialization::Cdr, &d)
-                .map_err(|e| bad(&kv_topic, format!("not a std_msgs/msg/String: {e}")))?;
-            parse_kv_intrinsics(&text).map_err(|e| bad(&kv_topic, e))?
-        } else if let Some(d) = first_of(&ci_topic)? {
-            let ci = msg::camera_info(Serialization::Cdr, &d)
-                .map_err(|e| bad(&ci_topic, format!("not a sensor_msgs/msg/CameraInfo: {e}")))?;
-            let k = ci.k.map(msg::f64_maybe_f32);
-            let intr = intrinsics_from(ci.width, ci.height, k[0], k[4], k[2], k[5])
-                .map_err(|e| bad(&ci_topic, format!("unusable intrinsics: {e}")))?;
-            (intr, ci.distortion_model, ci.d)
-        } else {
-            return Err(err(ErrorKind::MissingTopic {
-                topic: kv_topic,
-                detail: format!("needed for the intrinsics (nor is there `{ci_topic}`)"),
-            }));
+            Some(k) => k,
+            None => {
+                return Err(err(ErrorKind::MissingTopic {
+                    topic: kv_topic,
+                    detail: format!("needed for the intrinsics (nor is there `{ci_topic}`)"),
+                }))
+            }
         };
 
         // Depth units: the sensor option, else the first frame's metadata.
@@ -248,7 +263,21 @@ impl Db3Source {
             frame_count,
             duration_s,
             file_version,
+            color: None,
         };
+        let found = describe_color(&db, &topics, &prefix, &info, color).map_err(|e| match e {
+            ColorLookup::Sql(e) => sql_or_truncated(e),
+            ColorLookup::Missing { topic, detail } => {
+                err(ErrorKind::MissingTopic { topic, detail })
+            }
+            ColorLookup::Bad { topic, detail } => err(ErrorKind::BadMessage { topic, detail }),
+        })?;
+        let (color_stream, color_index, color_payload) = match found {
+            Some((s, index, payload)) => (Some(s), index, payload),
+            None => (None, Vec::new(), Payload::Raw),
+        };
+        let mut info = info;
+        info.color = color_stream;
         Ok(Self {
             db,
             info,
@@ -260,6 +289,8 @@ impl Db3Source {
             truncated,
             file_len,
             finished: false,
+            color_index,
+            color_payload,
         })
     }
 
@@ -331,9 +362,60 @@ impl Db3Source {
                 .and_then(|d: Vec<u8>| msg::string(Serialization::Cdr, &d).ok()),
             None => None,
         };
-        let frame = self.decode(&data, metadata.as_deref())?;
+        let mut frame = self.decode(&data, metadata.as_deref())?;
+        if self.info.color.is_some() {
+            self.attach_color(&mut frame)?;
+        }
         self.returned += 1;
         Ok(Some(frame))
+    }
+
+    /// Aligns the colour frame nearest in time to `frame` (within the stream's gap) to it.
+    fn attach_color(&self, frame: &mut Frame) -> Result<(), RecordingError> {
+        let Some(stream) = &self.info.color else {
+            return Ok(());
+        };
+        let t = frame.timestamp_s;
+        let gap = stream.max_gap_s(self.info.stream.fps);
+        let at = self.color_index.partition_point(|(s, _)| *s < t);
+        let around = at.saturating_sub(1)..(at + 1).min(self.color_index.len());
+        let pick = crate::color::nearest(around.map(|i| (i, self.color_index[i].0)), t, gap);
+        let bad = |detail: String| {
+            self.error(ErrorKind::BadMessage {
+                topic: stream.topic.clone(),
+                detail,
+            })
+        };
+        let required = stream.required(pick, frame.frame_number, t, self.info.stream.fps);
+        let Some(i) = required.map_err(bad)? else {
+            return Ok(());
+        };
+        let data: Vec<u8> = self
+            .db
+            .prepare_cached("SELECT data FROM messages WHERE id = ?1")
+            .and_then(|mut s| s.query_row([self.color_index[i].1], |r| r.get(0)))
+            .map_err(|e| self.sql_error(e))?;
+        let which = |e: String| {
+            bad(format!(
+                "colour frame of depth frame {}: {e}",
+                frame.frame_number
+            ))
+        };
+        let (w, h, rgb) = match self.color_payload {
+            Payload::Raw => {
+                let img = msg::image(Serialization::Cdr, &data)
+                    .map_err(|e| which(format!("not a sensor_msgs/msg/Image: {e}")))?;
+                let rgb = msg::image_rgb(&img).map_err(|e| which(e.to_string()))?;
+                (img.width, img.height, rgb)
+            }
+            Payload::CompressedDepth => {
+                let img = msg::compressed_image(Serialization::Cdr, &data)
+                    .map_err(|e| which(format!("not a sensor_msgs/msg/CompressedImage: {e}")))?;
+                msg::compressed_rgb(&img).map_err(|e| which(e.to_string()))?
+            }
+        };
+        frame.color = Some(stream.align(&frame.depth, w, h, &rgb).map_err(which)?);
+        Ok(())
     }
 
     fn decode(&self, data: &[u8], metadata: Option<&str>) -> Result<Frame, RecordingError> {
@@ -377,6 +459,221 @@ impl Db3Source {
             meta_timestamp_s.unwrap_or(stamp_s),
         )
     }
+}
+
+/// A stream's intrinsics, distortion model and coefficients.
+type StreamCalibration = (exograsp_core::Intrinsics, String, Vec<f64>);
+
+/// A stream's calibration from its first `key=value` camera info (`kv`, on topic `kv_topic`),
+/// else its first `sensor_msgs/msg/CameraInfo` (`ci`); `None` when it has neither; an error
+/// names the topic.
+fn stream_intrinsics_of(
+    kv: Option<Vec<u8>>,
+    kv_topic: &str,
+    ci: Option<Vec<u8>>,
+    ci_topic: &str,
+) -> Result<Option<StreamCalibration>, (String, String)> {
+    if let Some(d) = kv {
+        let text = msg::string(Serialization::Cdr, &d).map_err(|e| {
+            (
+                kv_topic.to_string(),
+                format!("not a std_msgs/msg/String: {e}"),
+            )
+        })?;
+        return parse_kv_intrinsics(&text)
+            .map(Some)
+            .map_err(|e| (kv_topic.to_string(), e));
+    }
+    let Some(d) = ci else {
+        return Ok(None);
+    };
+    let bad = |e: String| (ci_topic.to_string(), e);
+    let ci = msg::camera_info(Serialization::Cdr, &d)
+        .map_err(|e| bad(format!("not a sensor_msgs/msg/CameraInfo: {e}")))?;
+    let k = ci.k.map(msg::f64_maybe_f32);
+    let intr = intrinsics_from(ci.width, ci.height, k[0], k[4], k[2], k[5])
+        .map_err(|e| bad(format!("unusable intrinsics: {e}")))?;
+    Ok(Some((intr, ci.distortion_model, ci.d)))
+}
+
+/// Why the colour stream could not be described.
+enum ColorLookup {
+    Sql(rusqlite::Error),
+    Missing { topic: String, detail: String },
+    Bad { topic: String, detail: String },
+}
+
+type ColorFound = Option<(ColorStream, Vec<(f64, i64)>, Payload)>;
+
+/// The colour stream of the depth stream's device, with the timestamps of its frames (`None`
+/// when colour is off, or absent and not required). `Payload::CompressedDepth` here means a
+/// compressed (PNG / JPEG) colour image.
+fn describe_color(
+    db: &Connection,
+    topics: &[(i64, String, String, String)],
+    depth: &topics::StreamPrefix,
+    info: &RecordingInfo,
+    mode: ColorMode,
+) -> Result<ColorFound, ColorLookup> {
+    if !mode.wanted() {
+        return Ok(None);
+    }
+    let pairs = || topics.iter().map(|t| (t.1.as_str(), t.2.as_str()));
+    let found = topics::find_color_stream(pairs(), depth, "image/data/compressed", |t| {
+        t == "sensor_msgs/msg/CompressedImage"
+    })
+    .map(|(p, n)| (p, n, Payload::CompressedDepth))
+    .or_else(|| {
+        topics::find_color_stream(pairs(), depth, "image/data", |t| {
+            t == "sensor_msgs/msg/Image"
+        })
+        .map(|(p, n)| (p, n, Payload::Raw))
+    });
+    let Some((prefix, topic, payload)) = found else {
+        return match mode {
+            ColorMode::Require => Err(ColorLookup::Missing {
+                topic: "/device_<d>/sensor_<s>/Color_<n>/image/data[/compressed]".into(),
+                detail: "colour is required but the recording has no colour stream".into(),
+            }),
+            _ => Ok(None),
+        };
+    };
+    let id_of = |name: &str| topics.iter().find(|t| t.1 == name).map(|t| t.0);
+    let first = |name: &str| -> Result<Option<Vec<u8>>, ColorLookup> {
+        let Some(id) = id_of(name) else {
+            return Ok(None);
+        };
+        db.query_row(
+            "SELECT data FROM messages WHERE topic_id = ?1 ORDER BY id LIMIT 1",
+            [id],
+            |r| r.get(0),
+        )
+        .optional()
+        .map_err(ColorLookup::Sql)
+    };
+    let bad = |topic: &str, detail: String| ColorLookup::Bad {
+        topic: topic.to_string(),
+        detail,
+    };
+    let base = prefix.color_path();
+    let kv_topic = format!("{base}/camera_info");
+    let ci_topic = format!("{base}/image/camera_info");
+    let Some((intr, model, coeffs)) =
+        stream_intrinsics_of(first(&kv_topic)?, &kv_topic, first(&ci_topic)?, &ci_topic)
+            .map_err(|(t, e)| bad(&t, e))?
+    else {
+        return Err(ColorLookup::Missing {
+            topic: kv_topic,
+            detail: format!(
+                "needed for the colour stream's intrinsics (nor is there `{ci_topic}`)"
+            ),
+        });
+    };
+    let intrinsics = stream_intrinsics(&intr, &model, &coeffs).map_err(|e| bad(&kv_topic, e))?;
+    let depth_intrinsics = stream_intrinsics(
+        &info.intrinsics,
+        &info.distortion_model,
+        &info.distortion_coeffs,
+    )
+    .map_err(|e| bad(&info.stream.topic, e))?;
+    // The poses, reference → stream, for one reference both streams name.
+    let poses = |path: &str| -> Vec<(String, String)> {
+        let head = format!("{path}/tf/");
+        let mut v: Vec<(String, String)> = topics
+            .iter()
+            .filter_map(|t| Some((t.1.strip_prefix(&head)?.to_string(), t.1.clone())))
+            .collect();
+        v.sort();
+        v
+    };
+    let pose = |topic: &str| -> Result<Extrinsics, ColorLookup> {
+        let d = first(topic)?.ok_or_else(|| ColorLookup::Missing {
+            topic: topic.to_string(),
+            detail: "listed without a message".into(),
+        })?;
+        let text = msg::string(Serialization::Cdr, &d)
+            .map_err(|e| bad(topic, format!("not a std_msgs/msg/String: {e}")))?;
+        msg::kv_extrinsics(&text).map_err(|e| bad(topic, e))
+    };
+    let color_poses = poses(&base);
+    let Some((reference, color_tf)) = color_poses.first() else {
+        return Err(ColorLookup::Missing {
+            topic: format!("{base}/tf/ref_<k>"),
+            detail: "the colour stream has no extrinsics, so it cannot be aligned to depth \
+                     (pass color=off to read depth alone)"
+                .into(),
+        });
+    };
+    let ref_to_color = pose(color_tf)?;
+    let ref_to_depth = match poses(&depth.path()).iter().find(|(r, _)| r == reference) {
+        Some((_, t)) => pose(t)?,
+        None => Extrinsics::IDENTITY,
+    };
+    let stream_text =
+        first(&format!("{base}/info"))?.and_then(|d| msg::string(Serialization::Cdr, &d).ok());
+    let index = color_frame_times(db, id_of(&topic), id_of(&format!("{base}/image/metadata")))?;
+    Ok(Some((
+        ColorStream {
+            topic,
+            encoding: stream_text
+                .as_deref()
+                .and_then(|t| msg::kv_lookup(t, "encoding"))
+                .unwrap_or("")
+                .to_string(),
+            fps: stream_text
+                .as_deref()
+                .and_then(|t| msg::kv_lookup(t, "fps"))
+                .and_then(parse_positive),
+            intrinsics,
+            depth_intrinsics,
+            depth_to_color: crate::color::depth_to_color(&ref_to_depth, &ref_to_color),
+            mode,
+        },
+        index,
+        payload,
+    )))
+}
+
+/// (timestamp s, row id) of every colour frame, by timestamp: the metadata's `timestamp` (ms, on
+/// the camera's clock, as the depth frames' times) at the image's message time, else the
+/// message time itself.
+fn color_frame_times(
+    db: &Connection,
+    image_topic: Option<i64>,
+    metadata_topic: Option<i64>,
+) -> Result<Vec<(f64, i64)>, ColorLookup> {
+    let Some(image_topic) = image_topic else {
+        return Ok(Vec::new());
+    };
+    let rows: Vec<(i64, i64)> = db
+        .prepare("SELECT id, timestamp FROM messages WHERE topic_id = ?1 ORDER BY id")
+        .and_then(|mut s| {
+            s.query_map([image_topic], |r| Ok((r.get(0)?, r.get(1)?)))?
+                .collect()
+        })
+        .map_err(ColorLookup::Sql)?;
+    let mut meta: std::collections::HashMap<i64, f64> = std::collections::HashMap::new();
+    if let Some(m) = metadata_topic {
+        let texts: Vec<(i64, Vec<u8>)> = db
+            .prepare("SELECT timestamp, data FROM messages WHERE topic_id = ?1")
+            .and_then(|mut s| s.query_map([m], |r| Ok((r.get(0)?, r.get(1)?)))?.collect())
+            .map_err(ColorLookup::Sql)?;
+        for (t, d) in texts {
+            if let Some(ms) = msg::string(Serialization::Cdr, &d)
+                .ok()
+                .and_then(|text| msg::kv_lookup(&text, "timestamp")?.parse::<f64>().ok())
+                .filter(|ms| ms.is_finite())
+            {
+                meta.insert(t, ms / 1000.0);
+            }
+        }
+    }
+    let mut index: Vec<(f64, i64)> = rows
+        .into_iter()
+        .map(|(id, t)| (meta.get(&t).copied().unwrap_or(t as f64 / 1e9), id))
+        .collect();
+    index.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    Ok(index)
 }
 
 fn parse_positive(s: &str) -> Option<f64> {

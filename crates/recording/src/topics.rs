@@ -36,15 +36,48 @@ fn index(part: &str, name: &str) -> Option<u32> {
 
 /// If `topic` is `/device_<d>/sensor_<s>/Depth_<n>/<suffix>`, its prefix.
 pub fn depth_topic(topic: &str, suffix: &str) -> Option<StreamPrefix> {
+    stream_topic(topic, "Depth", suffix)
+}
+
+/// If `topic` is `/device_<d>/sensor_<s>/<kind>_<n>/<suffix>` (`kind` = `Depth`, `Color`, …),
+/// its indices.
+pub fn stream_topic(topic: &str, kind: &str, suffix: &str) -> Option<StreamPrefix> {
     let mut parts = topic.strip_prefix('/')?.splitn(4, '/');
     let device = index(parts.next()?, "device")?;
     let sensor = index(parts.next()?, "sensor")?;
-    let stream = index(parts.next()?, "Depth")?;
+    let stream = index(parts.next()?, kind)?;
     (parts.next()? == suffix).then_some(StreamPrefix {
         device,
         sensor,
         stream,
     })
+}
+
+/// The colour stream `/device_<d>/sensor_<s>/Color_<n>` of the same device as `depth`: the
+/// lowest sensor and stream index among `topics` whose image topic is `<prefix>/<suffix>` with a
+/// type for which `accept` holds.
+pub fn find_color_stream<'t>(
+    topics: impl IntoIterator<Item = (&'t str, &'t str)>,
+    depth: &StreamPrefix,
+    suffix: &str,
+    accept: impl Fn(&str) -> bool,
+) -> Option<(StreamPrefix, String)> {
+    topics
+        .into_iter()
+        .filter(|(_, ty)| accept(ty))
+        .filter_map(|(name, _)| Some((stream_topic(name, "Color", suffix)?, name.to_string())))
+        .filter(|(p, _)| p.device == depth.device)
+        .min()
+}
+
+impl StreamPrefix {
+    /// `/device_<d>/sensor_<s>/Color_<n>`.
+    pub fn color_path(&self) -> String {
+        format!(
+            "/device_{}/sensor_{}/Color_{}",
+            self.device, self.sensor, self.stream
+        )
+    }
 }
 
 /// The depth stream among `topics` (name, type) with the lowest device / sensor / stream index
@@ -84,6 +117,12 @@ mod tests {
         assert!(depth_topic("/device_0/sensor_1/Color_0/image/data", "image/data").is_none());
         assert!(depth_topic("/device_0/sensor_1/Depth_0/image/metadata", "image/data").is_none());
         assert!(depth_topic("/device_x/sensor_1/Depth_0/image/data", "image/data").is_none());
+        let c = stream_topic(
+            "/device_0/sensor_1/Color_0/image/data",
+            "Color",
+            "image/data",
+        );
+        assert_eq!(c.unwrap().color_path(), "/device_0/sensor_1/Color_0");
     }
 
     #[test]

@@ -7,9 +7,10 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Context;
-use exograsp_core::{Clock, DepthImage, DetectConfig, Detection, Intrinsics};
+use exograsp_core::{Clock, ColorImage, DepthImage, DetectConfig, Detection, Intrinsics};
 use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, IntrinsicsFile};
 use exograsp_io::read_depth_with_info;
+use exograsp_io::source::ColorMode;
 use serde_json::{json, Value};
 
 /// The monotonic wall clock that times the detector's stages (`timing_ms`), from its creation.
@@ -182,6 +183,38 @@ pub fn load_frame(
     let (mut depth, _info) = read_depth_with_info(path, unit).map_err(|e| e.to_string())?;
     entry.mask_invalid(&mut depth);
     Ok((depth, entry.intrinsics))
+}
+
+/// [`load_frame`] with the frame's colour image (`exograsp_io::color::find_color_for`:
+/// `NAME_depth.png` → `NAME_color.png|jpg`), registered to the depth image, as `color` asks:
+/// none with `Off`; none when there is no colour file with `Auto`; an error naming the file when
+/// it cannot be read or registered, or (with `Require`) when there is none.
+pub fn load_frame_with_color(
+    given: Option<&IntrinsicsFile>,
+    path: &Path,
+    depth_unit: Option<f64>,
+    color: ColorMode,
+) -> Result<(DepthImage, Intrinsics, Option<ColorImage>), String> {
+    let (depth, intrinsics) = load_frame(given, path, depth_unit)?;
+    let rgb = match (color, exograsp_io::find_color_for(path)) {
+        (ColorMode::Off, _) | (ColorMode::Auto, None) => None,
+        (_, Some(c)) => Some(
+            exograsp_io::read_color_registered(&c, depth.width, depth.height)
+                .map_err(|e| format!("colour image: {e}"))?,
+        ),
+        (ColorMode::Require, None) => {
+            return Err(format!(
+                "{}: no colour image beside it (colour is required); looked for {}",
+                path.display(),
+                exograsp_io::color::color_candidates(path)
+                    .iter()
+                    .filter_map(|c| c.file_name().map(|n| n.to_string_lossy().into_owned()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        }
+    };
+    Ok((depth, intrinsics, rgb))
 }
 
 /// The error and its causes joined by ": ", leaving out a cause whose text ends the one before

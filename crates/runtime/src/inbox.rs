@@ -383,6 +383,7 @@ mod tests {
                     cx: 0.5,
                     cy: 0.0,
                 },
+                color: None,
                 frame_number: self.sent,
                 timestamp_s: self.sent as f64 / 10.0,
                 origin: "fake".into(),

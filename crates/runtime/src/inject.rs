@@ -392,6 +392,7 @@ mod tests {
                 cx: 0.5,
                 cy: 0.0,
             },
+            color: None,
             frame_number: n,
             timestamp_s: n as f64 / 10.0,
             origin: "test".into(),

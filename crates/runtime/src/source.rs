@@ -2,11 +2,16 @@
 //!
 //! | spec | source |
 //! |---|---|
-//! | `dir:PATH` or a plain directory `PATH` | a frame folder (`exograsp_io::folder`) |
-//! | `bag:FILE` | a RealSense recording, `.bag` or `.db3` (pure Rust) |
+//! | `dir:PATH[?color=MODE]` or a plain directory `PATH` | a frame folder (`exograsp_io::folder`) |
+//! | `bag:FILE[?color=MODE]` | a RealSense recording, `.bag` or `.db3` (pure Rust) |
 //! | `realsense[:SERIAL][?OPTIONS]`, `realsense-bag:FILE` | librealsense (feature `realsense`) |
 //! | `sim:approach[:OBJECT][?KEY=VALUE&…]` | an approach sequence rendered live by `exograsp-sim` |
 //! | `zenoh[:KEYEXPR][?OPTIONS]` | frames from `exograsp node camera` (feature `zenoh`; options in `exograsp_net::session`) |
+//!
+//! Colour: every source reads colour registered to depth where it has it (a folder's
+//! `NAME_color.png|jpg`, a recording's or camera's colour stream aligned to depth) into
+//! `Frame::color`; `color=off` reads depth only, `color=require` makes a frame without colour an
+//! error (`exograsp_io::source::ColorMode`). A live camera takes `color=` among its options.
 //!
 //! The simulator's keys: `seed`, `frames`, `fps`, `size` (`WIDTHxHEIGHT`), `dwell_s`; what is not
 //! given comes from the caller's [`SimSpec`] defaults (for `run`, its `--seed`, `--sim-frames`,
@@ -19,7 +24,9 @@
 use std::path::PathBuf;
 
 use exograsp_io::folder::{FolderOptions, FolderSource};
-use exograsp_io::source::{DepthSource, Frame, SourceError, StreamStats};
+use exograsp_io::source::{
+    split_path_options, ColorMode, DepthSource, Frame, SourceError, StreamStats,
+};
 use exograsp_sim::catalogue::{object_by_name, object_set};
 use exograsp_sim::{
     d415_intrinsics, ApproachConfig, ApproachSource, ApproachSpec, GroundTruth, Phase, Protocol,
@@ -147,6 +154,8 @@ pub enum SourceSpec {
         intrinsics: Option<PathBuf>,
         /// Depth unit override, m.
         depth_unit_m: Option<f64>,
+        /// Whether to read the colour images beside the frames.
+        color: ColorMode,
     },
     /// A RealSense recording (`bag:FILE`), a live camera or librealsense playback: the spec as
     /// `exograsp_recording::open_source` reads it.
@@ -214,7 +223,8 @@ impl SourceSpec {
         if spec == "zenoh" || spec.starts_with("zenoh:") || spec.starts_with("zenoh?") {
             return parse_zenoh(spec);
         }
-        let dir = spec.strip_prefix("dir:").unwrap_or(spec);
+        let arg = spec.strip_prefix("dir:").unwrap_or(spec);
+        let (dir, color) = split_path_options(arg).map_err(|e| spec_error(spec, e))?;
         if dir.is_empty() {
             return Err(spec_error(
                 spec,
@@ -229,6 +239,7 @@ impl SourceSpec {
             dir: path,
             intrinsics: None,
             depth_unit_m: None,
+            color,
         })
     }
 
@@ -239,13 +250,53 @@ impl SourceSpec {
         depth_unit_m: Option<f64>,
     ) -> SourceSpec {
         match self {
-            SourceSpec::Folder { dir, .. } => SourceSpec::Folder {
+            SourceSpec::Folder { dir, color, .. } => SourceSpec::Folder {
                 dir,
                 intrinsics,
                 depth_unit_m,
+                color,
             },
             other => other,
         }
+    }
+
+    /// The source reading colour as `mode` says, unless its spec says otherwise (`?color=`; a
+    /// frame folder's spec without it takes `mode`). The simulator renders depth only: with
+    /// `require` it is refused.
+    pub fn with_color(self, mode: ColorMode) -> Result<SourceSpec, SourceError> {
+        let what = self.describe();
+        Ok(match self {
+            SourceSpec::Folder {
+                dir,
+                intrinsics,
+                depth_unit_m,
+                color: ColorMode::Auto,
+            } => SourceSpec::Folder {
+                dir,
+                intrinsics,
+                depth_unit_m,
+                color: mode,
+            },
+            SourceSpec::Recording(spec) if mode != ColorMode::Auto && !spec.contains("color=") => {
+                // A file argument's options follow its last `?` (`split_path_options`); a
+                // camera's follow its first.
+                let has_options = match spec.split_once(':') {
+                    Some(("bag" | "realsense-bag", arg)) => {
+                        split_path_options(arg).is_ok_and(|(path, _)| path.len() < arg.len())
+                    }
+                    _ => spec.contains('?'),
+                };
+                let sep = if has_options { '&' } else { '?' };
+                SourceSpec::Recording(format!("{spec}{sep}color={mode}"))
+            }
+            SourceSpec::Sim(_) if mode == ColorMode::Require => {
+                return Err(spec_error(
+                    &what,
+                    "colour is required but the simulator renders depth only".into(),
+                ))
+            }
+            other => other,
+        })
     }
 
     /// Opens the source as a plain [`DepthSource`] (for `detect` and `record`); `fps` is a
@@ -256,6 +307,7 @@ impl SourceSpec {
                 dir,
                 intrinsics,
                 depth_unit_m,
+                color,
             } => {
                 let src = FolderSource::open(
                     dir,
@@ -263,6 +315,7 @@ impl SourceSpec {
                         intrinsics: intrinsics.clone(),
                         depth_unit_m: *depth_unit_m,
                         fps: Some(fps.unwrap_or(DEFAULT_FOLDER_FPS)),
+                        color: *color,
                     },
                 )
                 .map_err(|e| SourceError {
@@ -352,7 +405,12 @@ impl SourceSpec {
     /// A short description for messages and the log.
     pub fn describe(&self) -> String {
         match self {
-            SourceSpec::Folder { dir, .. } => format!("dir:{}", dir.display()),
+            SourceSpec::Folder {
+                dir,
+                color: ColorMode::Auto,
+                ..
+            } => format!("dir:{}", dir.display()),
+            SourceSpec::Folder { dir, color, .. } => format!("dir:{}?color={color}", dir.display()),
             SourceSpec::Recording(s) => s.clone(),
             #[cfg(feature = "zenoh")]
             SourceSpec::Zenoh { key, config } => format!("zenoh:{key} ({})", config.describe()),

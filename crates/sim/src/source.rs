@@ -105,6 +105,7 @@ impl DepthSource for ApproachSource {
         Ok(Some(SourceFrame {
             depth: f.depth,
             intrinsics: self.spec.intrinsics,
+            color: None,
             frame_number: i as u64,
             timestamp_s,
             origin,

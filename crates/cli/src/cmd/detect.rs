@@ -9,14 +9,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use exograsp_core::{DepthImage, DetectConfig, Detector, Intrinsics};
+use exograsp_core::{ColorImage, DepthImage, DetectConfig, Detector, Intrinsics};
 use exograsp_io::intrinsics::IntrinsicsFile;
 use exograsp_io::source::Frame;
 use exograsp_io::{read_intrinsics, Overwrite};
 // The configuration, frame loading and JSON line live in the runtime library (shared with the
 // Python bindings).
 pub use exograsp_runtime::detect::{
-    detection_json, error_json, load_config, load_config_named, load_frame, WallClock,
+    detection_json, error_json, load_config, load_config_named, load_frame, load_frame_with_color,
+    WallClock,
 };
 use serde_json::Value;
 
@@ -88,6 +89,12 @@ pub struct Args {
     /// `realsense-bag:FILE` (librealsense playback; docs/realsense.md).
     #[arg(long, value_name = "SPEC", conflicts_with = "frames")]
     pub source: Option<String>,
+    /// Colour beside each frame (`NAME_color.png|jpg` beside `NAME_depth.png`, or a source's
+    /// colour stream aligned to depth): `auto` (where there is one), `off` (depth only) or
+    /// `require` (a frame without colour is an error). Used by the detector's colour step
+    /// (`color.enabled`); the paper's depth-only detector ignores it.
+    #[arg(long, value_name = "MODE", default_value = "auto")]
+    pub color: exograsp_io::source::ColorMode,
     /// Depth frames: 16-bit PNG or .npy (uint16 / float32 metres); a directory means every
     /// depth image in it, in natural order.
     #[arg(value_name = "FRAME")]
@@ -103,18 +110,31 @@ struct Outputs<'a> {
     stream_index: bool,
 }
 
+/// One frame to detect on: its name (a path or a source's origin), depth, registered colour and
+/// intrinsics.
+struct FrameIn<'a> {
+    name: &'a str,
+    depth: &'a DepthImage,
+    color: Option<&'a ColorImage>,
+    intrinsics: &'a Intrinsics,
+}
+
 /// Runs the detector on frame `index` and writes its label image and Rerun log if asked.
 fn run_one(
     det: &mut Detector,
     clock: &mut WallClock,
     index: u64,
-    name: &str,
-    depth: &DepthImage,
-    intrinsics: &Intrinsics,
+    frame: FrameIn<'_>,
     outputs: &mut Outputs<'_>,
 ) -> Result<Value, String> {
+    let FrameIn {
+        name,
+        depth,
+        color,
+        intrinsics,
+    } = frame;
     let d = det
-        .detect(depth, intrinsics, clock)
+        .detect_with_color(depth, color.map(ColorImage::view), intrinsics, clock)
         .map_err(|e| format!("{name}: {e}"))?;
     if let Some(v) = outputs.viz {
         v.frame(index, det, depth, intrinsics, &d)
@@ -189,7 +209,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 min_target_px: exograsp_sim::min_target_px(&cfg),
                 ..Default::default()
             };
-            Input::Source(exograsp_runtime::source::open(spec, &sim)?)
+            let spec =
+                exograsp_runtime::source::SourceSpec::parse(spec, &sim)?.with_color(args.color)?;
+            Input::Source(spec.open(None)?)
         }
         None => {
             anyhow::ensure!(
@@ -272,25 +294,24 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 Ok(Some(Frame {
                     mut depth,
                     intrinsics,
+                    color,
                     origin,
                     ..
                 })) => {
                     if let Some(u) = args.frames_from.depth_unit {
                         depth.depth_unit_m = u;
                     }
-                    let v = run_one(
-                        &mut det,
-                        &mut clock,
-                        index,
-                        &origin,
-                        &depth,
-                        &intrinsics,
-                        &mut outputs,
-                    )
-                    .unwrap_or_else(|e| {
-                        failed += 1;
-                        error_json(&origin, &e)
-                    });
+                    let frame = FrameIn {
+                        name: &origin,
+                        depth: &depth,
+                        color: color.as_ref(),
+                        intrinsics: &intrinsics,
+                    };
+                    let v = run_one(&mut det, &mut clock, index, frame, &mut outputs)
+                        .unwrap_or_else(|e| {
+                            failed += 1;
+                            error_json(&origin, &e)
+                        });
                     emit(&mut out, v)?;
                     index += 1;
                 }
@@ -319,20 +340,27 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             };
             for path in &paths {
                 let name = path.display().to_string();
-                let v = match load_frame(given.as_ref(), path, args.frames_from.depth_unit) {
-                    Ok((depth, intr)) => run_one(
-                        &mut det,
-                        &mut clock,
-                        index,
-                        &name,
-                        &depth,
-                        &intr,
-                        &mut outputs,
-                    )
-                    .unwrap_or_else(|e| {
-                        failed += 1;
-                        error_json(&name, &e)
-                    }),
+                let loaded = load_frame_with_color(
+                    given.as_ref(),
+                    path,
+                    args.frames_from.depth_unit,
+                    args.color,
+                );
+                let v = match loaded {
+                    Ok((depth, intr, color)) => {
+                        let frame = FrameIn {
+                            name: &name,
+                            depth: &depth,
+                            color: color.as_ref(),
+                            intrinsics: &intr,
+                        };
+                        run_one(&mut det, &mut clock, index, frame, &mut outputs).unwrap_or_else(
+                            |e| {
+                                failed += 1;
+                                error_json(&name, &e)
+                            },
+                        )
+                    }
                     Err(e) => {
                         failed += 1;
                         error_json(&name, &e)

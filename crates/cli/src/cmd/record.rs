@@ -3,7 +3,10 @@
 //! The folder holds one 16-bit PNG per frame (`frame_000000_depth.png`, … in stream order, the
 //! depth unit in a `depth_unit_m` text chunk), `intrinsics.json` in RealSense form (`width`,
 //! `height`, `fx`, `fy`, `ppx`, `ppy`, `depth_scale` in metres per unit) and `timestamps.txt`
-//! (`file frame_number timestamp_s` per frame, the source's own numbers and clock).
+//! (`file frame_number timestamp_s` per frame, the source's own numbers and clock). A frame with
+//! colour (a recording's colour stream aligned to depth, a folder's colour images) keeps it as
+//! `frame_000000_color.png` (8-bit RGB, registered to the depth image), which a frame folder reads
+//! back as the frame's colour.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -11,7 +14,7 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context};
 use exograsp_core::Intrinsics;
-use exograsp_io::{write_atomic, write_depth_png, Overwrite};
+use exograsp_io::{write_atomic, write_color_png, write_depth_png, Overwrite};
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -82,6 +85,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         write_depth_png(args.out.join(&name), &frame.depth, Overwrite::Refuse).with_context(
             || format!("saving frame {} from {}", frame.frame_number, frame.origin),
         )?;
+        if let Some(c) = &frame.color {
+            let color_name = format!("frame_{saved:06}_color.png");
+            write_color_png(args.out.join(&color_name), c, Overwrite::Refuse).with_context(
+                || {
+                    format!(
+                        "saving the colour of frame {} from {}",
+                        frame.frame_number, frame.origin
+                    )
+                },
+            )?;
+        }
         // `{}` of an f64 is its shortest round-trip decimal: the timestamp is kept exactly.
         let _ = writeln!(
             timestamps,

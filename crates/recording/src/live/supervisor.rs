@@ -408,6 +408,7 @@ impl<B: CameraBackend, C: Clock> LiveSource<B, C> {
         Ok(Frame {
             depth,
             intrinsics: raw.intrinsics,
+            color: None,
             frame_number: raw.frame_number,
             timestamp_s: ms_to_s(raw.timestamp_ms),
             origin,

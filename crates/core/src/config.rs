@@ -611,6 +611,17 @@ impl DetectConfig {
 
     /// Checks every parameter; the error names the field and the accepted range.
     pub fn validate(&self) -> Result<(), CoreError> {
+        self.check_cloud()?;
+        self.check_density_dbscan()?;
+        self.check_separation()?;
+        self.check_prosac()?;
+        self.check_plane()?;
+        self.check_control()?;
+        Ok(())
+    }
+
+    /// Checks `cloud.*`.
+    fn check_cloud(&self) -> Result<(), CoreError> {
         let c = &self.cloud;
         check(
             finite_pos(c.z_min_mm),
@@ -643,11 +654,53 @@ impl DetectConfig {
             c.spacing_ratio,
         )?;
         check(
+            c.max_points >= 100,
+            "cloud.max_points",
+            "an integer >= 100",
+            c.max_points,
+        )?;
+        check(
+            c.border_crop_px <= 4096,
+            "cloud.border_crop_px",
+            "at most 4096",
+            c.border_crop_px,
+        )?;
+        Ok(())
+    }
+
+    /// Checks `density.*` and `dbscan.*`.
+    fn check_density_dbscan(&self) -> Result<(), CoreError> {
+        check(
+            self.density.epsilon_mm.is_finite() && self.density.epsilon_mm >= 0.1,
+            "density.epsilon_mm",
+            "a finite value >= 0.1 (mm)",
+            self.density.epsilon_mm,
+        )?;
+        if let Some(e) = self.dbscan.epsilon_mm {
+            check(
+                e.is_finite() && e >= 0.1,
+                "dbscan.epsilon_mm",
+                "a finite value >= 0.1 (mm)",
+                e,
+            )?;
+        }
+        check(
+            self.dbscan.mu >= 1,
+            "dbscan.mu",
+            "an integer >= 1",
+            self.dbscan.mu,
+        )?;
+        check(
             self.dbscan.mu_min >= 1 && self.dbscan.mu_min <= self.dbscan.mu.max(1),
             "dbscan.mu_min",
             "an integer in 1..=dbscan.mu",
             self.dbscan.mu_min,
         )?;
+        Ok(())
+    }
+
+    /// Checks `separation.*`.
+    fn check_separation(&self) -> Result<(), CoreError> {
         let sp = &self.separation;
         check(
             sp.concavity_deg.is_finite() && sp.concavity_deg > 0.0 && sp.concavity_deg < 180.0,
@@ -691,38 +744,11 @@ impl DetectConfig {
                 value,
             )?;
         }
-        check(
-            c.max_points >= 100,
-            "cloud.max_points",
-            "an integer >= 100",
-            c.max_points,
-        )?;
-        check(
-            c.border_crop_px <= 4096,
-            "cloud.border_crop_px",
-            "at most 4096",
-            c.border_crop_px,
-        )?;
-        check(
-            self.density.epsilon_mm.is_finite() && self.density.epsilon_mm >= 0.1,
-            "density.epsilon_mm",
-            "a finite value >= 0.1 (mm)",
-            self.density.epsilon_mm,
-        )?;
-        if let Some(e) = self.dbscan.epsilon_mm {
-            check(
-                e.is_finite() && e >= 0.1,
-                "dbscan.epsilon_mm",
-                "a finite value >= 0.1 (mm)",
-                e,
-            )?;
-        }
-        check(
-            self.dbscan.mu >= 1,
-            "dbscan.mu",
-            "an integer >= 1",
-            self.dbscan.mu,
-        )?;
+        Ok(())
+    }
+
+    /// Checks `prosac.*`.
+    fn check_prosac(&self) -> Result<(), CoreError> {
         let p = &self.prosac;
         check(p.m0 >= 3, "prosac.m0", "an integer >= 3", p.m0)?;
         check(
@@ -762,6 +788,11 @@ impl DetectConfig {
             "an integer >= 3",
             p.min_support,
         )?;
+        Ok(())
+    }
+
+    /// Checks `plane.*`.
+    fn check_plane(&self) -> Result<(), CoreError> {
         let pl = &self.plane;
         check(
             (1..=8).contains(&pl.candidates),
@@ -800,6 +831,11 @@ impl DetectConfig {
             "a finite value > 0 (mm)",
             pl.stand_height_mm,
         )?;
+        Ok(())
+    }
+
+    /// Checks `control.*` and `min_valid_points`.
+    fn check_control(&self) -> Result<(), CoreError> {
         let l = &self.control;
         check(
             l.tau_mm.is_finite() && l.tau_mm >= 200.0 && l.tau_mm <= 10000.0,

@@ -9,7 +9,7 @@ use crate::frame::{ColorView, DepthView, Intrinsics};
 use crate::grid::Grid;
 use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
-use crate::scene::{Cluster, Detection, Edge, StageTimes, Status};
+use crate::scene::{Cluster, Detection, Edge, Plane, PlaneFit, StageTimes, Status};
 use crate::separate::{SeparationInput, Separator};
 use crate::support::{unit, SupportSearch};
 use crate::target::{control_state, select_target_weighted};
@@ -87,6 +87,47 @@ fn near_quantile(depths: &mut [f32]) -> f64 {
 
 fn ms(a: u64, b: u64) -> f64 {
     b.saturating_sub(a) as f64 / 1e6
+}
+
+/// What step 1 chose for one frame ([`crate::cloud::adaptive_sampling`]).
+#[derive(Debug, Clone, Copy)]
+struct Sampling {
+    /// Decimation (pixels per block side).
+    decimation: u32,
+    /// ε, mm.
+    epsilon_mm: f64,
+    /// Median depth of the frame, mm (0 without the range rule).
+    z_median_mm: f64,
+}
+
+/// A frame that matches its intrinsics and whose pixel buffer has width × height values.
+fn check_frame(depth: DepthView<'_>, intrinsics: &Intrinsics) -> Result<(), CoreError> {
+    depth.check_intrinsics(intrinsics)?;
+    if depth.data.len() != depth.width as usize * depth.height as usize {
+        return Err(CoreError::DepthSize {
+            width: depth.width,
+            height: depth.height,
+            len: depth.data.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The scene graph G_t (step 6): an edge between every two cluster centroids, with its length.
+fn scene_graph(clusters: &[Cluster]) -> Vec<Edge> {
+    let mut edges = Vec::new();
+    for i in 0..clusters.len() {
+        for j in i + 1..clusters.len() {
+            let (p, q) = (clusters[i].centroid_mm, clusters[j].centroid_mm);
+            let dd = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            edges.push(Edge {
+                a: i as u32,
+                b: j as u32,
+                distance_mm: dd,
+            });
+        }
+    }
+    edges
 }
 
 impl Detector {
@@ -216,6 +257,7 @@ impl Detector {
         self.detect_frame(depth, color, intrinsics, clock)
     }
 
+    /// Algorithm 1 on one frame (with its colour, when given), step by step.
     fn detect_frame(
         &mut self,
         depth: DepthView<'_>,
@@ -223,23 +265,79 @@ impl Detector {
         intrinsics: &Intrinsics,
         clock: &mut dyn Clock,
     ) -> Result<Detection, CoreError> {
-        depth.check_intrinsics(intrinsics)?;
-        if depth.data.len() != depth.width as usize * depth.height as usize {
-            return Err(CoreError::DepthSize {
-                width: depth.width,
-                height: depth.height,
-                len: depth.data.len(),
-            });
-        }
-        let cfg = &self.config;
+        check_frame(depth, intrinsics)?;
         let mut times = StageTimes::default();
         let t0 = clock.now_ns();
-
         // Step 1 (eq. 3).
+        let sampling = self.build_cloud(depth, intrinsics);
+        let t1 = clock.now_ns();
+        times.cloud = ms(t0, t1);
+        let mut det = self.new_detection(sampling.decimation, times);
+        if let Some(reason) = self.too_few_points() {
+            det.status = Status::InvalidFrame;
+            det.reason = Some(reason);
+            det.timing_ms.total = ms(t0, clock.now_ns());
+            return Ok(det);
+        }
+        // Steps 2–3b on every k-th point (`prosac.max_points`).
+        let s_blocks = self.subsample_for_plane(sampling.decimation);
+        // Step 2 (eq. 4–5).
+        self.compute_density(intrinsics, sampling, s_blocks);
+        let t2 = clock.now_ns();
+        times.density = ms(t1, t2);
+        // Step 3 (eq. 6–9).
+        let fit = self.fit_plane();
+        let t3 = clock.now_ns();
+        times.prosac = ms(t2, t3);
+        let Some(fit) = fit else {
+            let cfg = &self.config;
+            det.status = Status::NoPlane;
+            det.reason = Some(format!(
+                "no plane with at least prosac.min_support = {} points within prosac.tau_mm = {} mm",
+                cfg.prosac.min_support, cfg.prosac.tau_mm
+            ));
+            times.total = ms(t0, t3);
+            det.timing_ms = times;
+            return Ok(det);
+        };
+        // Step 3b: the support plane among several hypotheses (`plane.rule`).
+        let fit = self.choose_support(fit);
+        let t3 = clock.now_ns();
+        times.prosac = ms(t2, t3);
+        det.plane = Some(fit);
+        // Step 4: H_t.
+        self.residual(&fit.plane);
+        let t4 = clock.now_ns();
+        times.residual = ms(t3, t4);
+        // Step 5: DBSCAN (ε, μ) on H_t; 5b: touching and stacked objects split.
+        let eps_dbscan = self.dbscan_epsilon_mm(sampling);
+        let k = self.cluster(intrinsics, eps_dbscan);
+        let k = self.separate(intrinsics, eps_dbscan, fit.plane, k);
+        let t5 = clock.now_ns();
+        times.dbscan = ms(t4, t5);
+        // Step 6: per-cluster PCA → G_t.
+        self.gather_members(k);
+        det.clusters = (0..k)
+            .map(|j| self.describe_cluster(j, depth.width, depth.height))
+            .collect();
+        det.edges = scene_graph(&det.clusters);
+        // Step 7: eq. 14 and eq. 15.
+        self.choose_target(&mut det);
+        let t6 = clock.now_ns();
+        times.scene = ms(t5, t6);
+        times.total = ms(t0, t6);
+        det.timing_ms = times;
+        Ok(det)
+    }
+
+    /// Step 1 (eq. 3): the point cloud, at the range-adaptive decimation and ε
+    /// (`cloud.range_adaptive`, [`crate::cloud::adaptive_sampling`]); clears the last frame's
+    /// densities, plane candidates and point labels.
+    fn build_cloud(&mut self, depth: DepthView<'_>, intrinsics: &Intrinsics) -> Sampling {
+        let cfg = &self.config;
         self.density.clear();
         self.support.candidates.clear();
-        // Range-adaptive decimation and ε (`cloud.range_adaptive`).
-        let (decimation, eps_mm, z_med_mm) = crate::cloud::adaptive_sampling(
+        let (decimation, epsilon_mm, z_median_mm) = crate::cloud::adaptive_sampling(
             depth,
             intrinsics,
             &cfg.cloud,
@@ -250,17 +348,24 @@ impl Detector {
             decimation,
             ..cfg.cloud.clone()
         };
-        self.epsilon_mm = eps_mm;
+        self.epsilon_mm = epsilon_mm;
         self.cloud.build(depth, intrinsics, &cloud_cfg);
-        let n = self.cloud.len();
         self.point_labels.clear();
-        self.point_labels.resize(n, LABEL_NONE);
-        let t1 = clock.now_ns();
-        times.cloud = ms(t0, t1);
-        let mut det = Detection {
+        self.point_labels.resize(self.cloud.len(), LABEL_NONE);
+        Sampling {
+            decimation,
+            epsilon_mm,
+            z_median_mm,
+        }
+    }
+
+    /// The frame's detection before step 2: status `ok`, no plane, no clusters.
+    fn new_detection(&self, decimation: u32, times: StageTimes) -> Detection {
+        let cfg = &self.config;
+        Detection {
             status: Status::Ok,
             reason: None,
-            points: n,
+            points: self.cloud.len(),
             plane: None,
             clusters: Vec::new(),
             edges: Vec::new(),
@@ -274,21 +379,25 @@ impl Detector {
                 }
                 _ => 1.0,
             },
-        };
-        if n < cfg.min_valid_points {
-            det.status = Status::InvalidFrame;
-            det.reason = Some(format!(
+        }
+    }
+
+    /// Why the cloud is too small for the frame to be processed (`min_valid_points`), if it is.
+    fn too_few_points(&self) -> Option<String> {
+        let (n, cfg) = (self.cloud.len(), &self.config);
+        (n < cfg.min_valid_points).then(|| {
+            format!(
                 "{n} points with depth in [{}, {}] mm; at least min_valid_points = {} are needed",
                 cfg.cloud.z_min_mm, cfg.cloud.z_max_mm, cfg.min_valid_points
-            ));
-            det.timing_ms.total = ms(t0, clock.now_ns());
-            return Ok(det);
-        }
+            )
+        })
+    }
 
-        // Steps 2–3b on every k-th point (`prosac.max_points`).
-        // The subsample keeps the points of every s-th block row and column,
-        // s = ⌈√(N / max_points)⌉, so it stays uniform over the image; `stride` = s² scales the
-        // point counts of these steps.
+    /// The block subsample of steps 2–3b (`prosac.max_points`): the points of every s-th block
+    /// row and column, s = ⌈√(N / max_points)⌉, so it stays uniform over the image (not at
+    /// decimation 1); `stride` = s² scales the point counts of these steps. Returns s.
+    fn subsample_for_plane(&mut self, decimation: u32) -> u32 {
+        let (n, cfg) = (self.cloud.len(), &self.config);
         let s_blocks = if cfg.prosac.max_points == 0 || n <= cfg.prosac.max_points || decimation < 2
         {
             1
@@ -298,116 +407,122 @@ impl Detector {
         let stride = (s_blocks * s_blocks) as usize;
         self.stride = stride;
         self.subset_of.clear();
-        if stride > 1 {
-            self.px.clear();
-            self.py.clear();
-            self.pz.clear();
-            let (w, h) = self.cloud.image_size();
-            let dcm = self.cloud.decimation();
-            let cols = w.div_ceil(dcm);
-            self.block_sub.clear();
-            self.block_sub
-                .resize((cols * h.div_ceil(dcm)) as usize, u32::MAX);
-            for i in 0..n {
-                let px = self.cloud.pixel[i];
-                let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
-                if bx % s_blocks == 0 && by % s_blocks == 0 {
-                    self.block_sub[(by * cols + bx) as usize] = self.px.len() as u32;
-                    self.px.push(self.cloud.x[i]);
-                    self.py.push(self.cloud.y[i]);
-                    self.pz.push(self.cloud.z[i]);
-                }
-            }
-            // Each point's stand-in for its confidence: the subsampled point of its s × s group.
-            for i in 0..n {
-                let px = self.cloud.pixel[i];
-                let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
-                let (rx, ry) = (bx - bx % s_blocks, by - by % s_blocks);
-                self.subset_of
-                    .push(self.block_sub[(ry * cols + rx) as usize]);
-            }
-            // Point counts of these steps are counts of the subsample.
-            self.plane_cfg.clone_from(cfg);
-            self.plane_cfg.prosac.min_support = (cfg.prosac.min_support / stride).max(3);
-            self.plane_cfg.plane.min_standing_points =
-                (cfg.plane.min_standing_points / stride).max(1);
+        if stride == 1 {
+            return s_blocks;
         }
-        let (px, py, pz, pcfg) = if stride > 1 {
-            (&self.px, &self.py, &self.pz, &self.plane_cfg)
-        } else {
-            (&self.cloud.x, &self.cloud.y, &self.cloud.z, cfg)
-        };
+        self.px.clear();
+        self.py.clear();
+        self.pz.clear();
+        let (w, h) = self.cloud.image_size();
+        let dcm = self.cloud.decimation();
+        let cols = w.div_ceil(dcm);
+        self.block_sub.clear();
+        self.block_sub
+            .resize((cols * h.div_ceil(dcm)) as usize, u32::MAX);
+        for i in 0..n {
+            let px = self.cloud.pixel[i];
+            let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
+            if bx % s_blocks == 0 && by % s_blocks == 0 {
+                self.block_sub[(by * cols + bx) as usize] = self.px.len() as u32;
+                self.px.push(self.cloud.x[i]);
+                self.py.push(self.cloud.y[i]);
+                self.pz.push(self.cloud.z[i]);
+            }
+        }
+        // Each point's stand-in for its confidence: the subsampled point of its s × s group.
+        for i in 0..n {
+            let px = self.cloud.pixel[i];
+            let (bx, by) = ((px % w) / dcm, (px / w) / dcm);
+            let (rx, ry) = (bx - bx % s_blocks, by - by % s_blocks);
+            self.subset_of
+                .push(self.block_sub[(ry * cols + rx) as usize]);
+        }
+        // Point counts of these steps are counts of the subsample.
+        self.plane_cfg.clone_from(cfg);
+        self.plane_cfg.prosac.min_support = (cfg.prosac.min_support / stride).max(3);
+        self.plane_cfg.plane.min_standing_points = (cfg.plane.min_standing_points / stride).max(1);
+        s_blocks
+    }
 
-        // Step 2 (eq. 4–5). On a subsample, ε follows its spacing as the range rule does.
-        let eps = if stride > 1 && cfg.cloud.range_adaptive {
+    /// Step 2 (eq. 4–5): densities and the confidence order of the points of steps 2–3b. On a
+    /// subsample, ε follows its spacing as the range rule does.
+    fn compute_density(&mut self, intrinsics: &Intrinsics, sampling: Sampling, s_blocks: u32) {
+        let cfg = &self.config;
+        let eps = if self.stride > 1 && cfg.cloud.range_adaptive {
             let f = 0.5 * (intrinsics.fx + intrinsics.fy);
-            let spacing = z_med_mm * f64::from(decimation * s_blocks) / f;
-            eps_mm.max(cfg.cloud.spacing_ratio * spacing) as f32
+            let spacing = sampling.z_median_mm * f64::from(sampling.decimation * s_blocks) / f;
+            sampling.epsilon_mm.max(cfg.cloud.spacing_ratio * spacing) as f32
         } else {
-            eps_mm as f32
+            sampling.epsilon_mm as f32
+        };
+        let (px, py, pz) = if self.stride > 1 {
+            (&self.px, &self.py, &self.pz)
+        } else {
+            (&self.cloud.x, &self.cloud.y, &self.cloud.z)
         };
         self.grid.build(px, py, pz, eps);
         self.density.compute(&mut self.grid);
-        let t2 = clock.now_ns();
-        times.density = ms(t1, t2);
+    }
 
-        // Step 3 (eq. 6–9).
-        let fit = self
-            .prosac
-            .fit(px, py, pz, &self.density.order, &pcfg.prosac);
-        let t3 = clock.now_ns();
-        times.prosac = ms(t2, t3);
-        let Some(fit) = fit else {
-            det.status = Status::NoPlane;
-            det.reason = Some(format!(
-                "no plane with at least prosac.min_support = {} points within prosac.tau_mm = {} mm",
-                cfg.prosac.min_support, cfg.prosac.tau_mm
-            ));
-            times.total = ms(t0, t3);
-            det.timing_ms = times;
-            return Ok(det);
+    /// Step 3 (eq. 6–9): PROSAC's π* on the points of steps 2–3b.
+    fn fit_plane(&mut self) -> Option<PlaneFit> {
+        let (px, py, pz, pcfg) = if self.stride > 1 {
+            (&self.px, &self.py, &self.pz, &self.plane_cfg)
+        } else {
+            (&self.cloud.x, &self.cloud.y, &self.cloud.z, &self.config)
         };
-        // Step 3b: the support plane among several hypotheses (`plane.rule`).
+        self.prosac
+            .fit(px, py, pz, &self.density.order, &pcfg.prosac)
+    }
+
+    /// Step 3b: the support plane among several hypotheses (`plane.rule`, [`SupportSearch`]),
+    /// its support counted on the whole cloud.
+    fn choose_support(&mut self, first: PlaneFit) -> PlaneFit {
+        let (px, py, pz, pcfg) = if self.stride > 1 {
+            (&self.px, &self.py, &self.pz, &self.plane_cfg)
+        } else {
+            (&self.cloud.x, &self.cloud.y, &self.cloud.z, &self.config)
+        };
         let mut fit = self.support.choose(
             px,
             py,
             pz,
             &self.density.order,
-            fit,
+            first,
             self.up_hint,
             pcfg,
             &mut self.prosac,
         );
-        if stride > 1 {
-            // The support over the whole cloud.
+        if self.stride > 1 {
             fit.inliers = crate::prosac::support(
                 &self.cloud.x,
                 &self.cloud.y,
                 &self.cloud.z,
                 &fit.plane,
-                cfg.prosac.tau_mm as f32,
+                self.config.prosac.tau_mm as f32,
                 0,
             );
         }
-        let t3 = clock.now_ns();
-        times.prosac = ms(t2, t3);
-        det.plane = Some(fit);
+        fit
+    }
 
-        // Step 4: H_t = P \ π* (and, optionally, without the far side of the plane).
-        let tau = cfg.prosac.tau_mm as f32;
-        let pl = fit.plane;
+    /// Step 4: H_t = P \ π* (and, with `residual.drop_far_side`, without the far side of the
+    /// plane; without the points of background planes): the plane's inliers labelled, the
+    /// residual's indices and coordinates gathered.
+    fn residual(&mut self, plane: &Plane) {
+        let tau = self.config.prosac.tau_mm as f32;
         let (a, b, c, d) = (
-            pl.normal[0] as f32,
-            pl.normal[1] as f32,
-            pl.normal[2] as f32,
-            pl.d_mm as f32,
+            plane.normal[0] as f32,
+            plane.normal[1] as f32,
+            plane.normal[2] as f32,
+            plane.d_mm as f32,
         );
         self.residual.clear();
         self.hx.clear();
         self.hy.clear();
         self.hz.clear();
-        let drop_far = cfg.residual.drop_far_side;
-        for i in 0..n {
+        let drop_far = self.config.residual.drop_far_side;
+        for i in 0..self.cloud.len() {
             let (x, y, z) = (self.cloud.x[i], self.cloud.y[i], self.cloud.z[i]);
             let s = a * x + b * y + c * z + d;
             if s.abs() <= tau {
@@ -421,13 +536,21 @@ impl Detector {
                 self.hz.push(z);
             }
         }
-        let t4 = clock.now_ns();
-        times.residual = ms(t3, t4);
+    }
 
-        // Step 5: DBSCAN (ε, μ) on H_t.
-        let eps_dbscan = (cfg.dbscan_epsilon_mm() * eps_mm / cfg.density.epsilon_mm) as f32;
+    /// DBSCAN's ε for this frame, mm: `dbscan.epsilon_mm` (or ε) scaled as the range rule
+    /// scaled ε.
+    fn dbscan_epsilon_mm(&self, sampling: Sampling) -> f32 {
+        let cfg = &self.config;
+        (cfg.dbscan_epsilon_mm() * sampling.epsilon_mm / cfg.density.epsilon_mm) as f32
+    }
+
+    /// Step 5: DBSCAN (ε, μ) on H_t; with `dbscan.range_adaptive_mu` the core test of point i
+    /// uses μ_i = clamp(round(μ · (ε / (r · s_i))²), mu_min, μ), s_i = z_i · d / f. Returns the
+    /// cluster count.
+    fn cluster(&mut self, intrinsics: &Intrinsics, eps_dbscan: f32) -> usize {
+        let cfg = &self.config;
         let min_points = if cfg.dbscan.range_adaptive_mu {
-            // μ_i = clamp(round(μ · (ε / (r · s_i))²), mu_min, μ), s_i = z_i · d / f.
             let f = 0.5 * (intrinsics.fx + intrinsics.fy);
             let s_ref = f64::from(eps_dbscan) / cfg.cloud.spacing_ratio;
             let k_mm2 = (s_ref * f / f64::from(self.cloud.decimation())).powi(2);
@@ -442,57 +565,65 @@ impl Detector {
         } else {
             None
         };
-        let k = self.dbscan.run_with_min_points(
+        self.dbscan.run_with_min_points(
             &self.hx,
             &self.hy,
             &self.hz,
             eps_dbscan,
             cfg.dbscan.mu,
             min_points,
-        );
-        // Step 5b: touching and stacked objects split at concave creases.
-        let k = if cfg.separation.enabled && cfg.cloud.voxel_mm == 0.0 && k > 0 {
-            let (w, h) = self.cloud.image_size();
-            let dcm = self.cloud.decimation();
-            let (cols, rows) = (w.div_ceil(dcm), h.div_ceil(dcm));
-            let cell_of = |px: u32| (px / w / dcm) * cols + (px % w) / dcm;
-            self.occupied.clear();
-            self.occupied.resize((cols * rows) as usize, false);
-            for &px in &self.cloud.pixel {
-                self.occupied[cell_of(px) as usize] = true;
-            }
-            self.cells.clear();
-            self.cells.extend(
-                self.residual
-                    .iter()
-                    .map(|&i| cell_of(self.cloud.pixel[i as usize])),
-            );
-            let input = SeparationInput {
-                x: &self.hx,
-                y: &self.hy,
-                z: &self.hz,
-                cell: &self.cells,
-                cols,
-                rows,
-                occupied: &self.occupied,
-                focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
-                decimation: dcm,
-                epsilon_mm: eps_dbscan,
-                plane: fit.plane,
-            };
-            let k2 = self
-                .separator
-                .run(&input, self.dbscan.labels(), k, &cfg.separation);
-            self.separated = true;
-            k2
-        } else {
-            self.separated = false;
-            k
-        };
-        let t5 = clock.now_ns();
-        times.dbscan = ms(t4, t5);
+        )
+    }
 
-        // Step 6: per-cluster PCA → G_t.
+    /// Step 5b (`separation.enabled`, not with voxels): DBSCAN's `k` clusters of touching or
+    /// stacked objects split ([`Separator`]). Returns the cluster count.
+    fn separate(
+        &mut self,
+        intrinsics: &Intrinsics,
+        eps_dbscan: f32,
+        plane: Plane,
+        k: usize,
+    ) -> usize {
+        let cfg = &self.config;
+        self.separated = cfg.separation.enabled && cfg.cloud.voxel_mm == 0.0 && k > 0;
+        if !self.separated {
+            return k;
+        }
+        let (w, h) = self.cloud.image_size();
+        let dcm = self.cloud.decimation();
+        let (cols, rows) = (w.div_ceil(dcm), h.div_ceil(dcm));
+        let cell_of = |px: u32| (px / w / dcm) * cols + (px % w) / dcm;
+        self.occupied.clear();
+        self.occupied.resize((cols * rows) as usize, false);
+        for &px in &self.cloud.pixel {
+            self.occupied[cell_of(px) as usize] = true;
+        }
+        self.cells.clear();
+        self.cells.extend(
+            self.residual
+                .iter()
+                .map(|&i| cell_of(self.cloud.pixel[i as usize])),
+        );
+        let input = SeparationInput {
+            x: &self.hx,
+            y: &self.hy,
+            z: &self.hz,
+            cell: &self.cells,
+            cols,
+            rows,
+            occupied: &self.occupied,
+            focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
+            decimation: dcm,
+            epsilon_mm: eps_dbscan,
+            plane,
+        };
+        self.separator
+            .run(&input, self.dbscan.labels(), k, &cfg.separation)
+    }
+
+    /// The `k` clusters' point lists (indices into the cloud, flattened) and every residual
+    /// point's label.
+    fn gather_members(&mut self, k: usize) {
         let labels = if self.separated {
             self.separator.labels()
         } else {
@@ -510,103 +641,89 @@ impl Detector {
         }
         self.members.clear();
         self.members.resize(self.member_start[k] as usize, 0);
-        {
-            let fill = &mut self.fill;
-            fill.clear();
-            fill.extend_from_slice(&self.member_start[..k]);
-            for (h, &l) in labels.iter().enumerate() {
-                let pi = self.residual[h];
-                if l == NOISE {
-                    self.point_labels[pi as usize] = LABEL_NOISE;
-                } else {
-                    self.point_labels[pi as usize] = LABEL_CLUSTER0.saturating_add(l as u16);
-                    let slot = &mut fill[l as usize];
-                    self.members[*slot as usize] = pi;
-                    *slot += 1;
-                }
+        let fill = &mut self.fill;
+        fill.clear();
+        fill.extend_from_slice(&self.member_start[..k]);
+        for (h, &l) in labels.iter().enumerate() {
+            let pi = self.residual[h];
+            if l == NOISE {
+                self.point_labels[pi as usize] = LABEL_NOISE;
+            } else {
+                self.point_labels[pi as usize] = LABEL_CLUSTER0.saturating_add(l as u16);
+                let slot = &mut fill[l as usize];
+                self.members[*slot as usize] = pi;
+                *slot += 1;
             }
         }
-        let (w, dcm) = (depth.width, self.cloud.decimation());
-        for j in 0..k {
-            let idx =
-                &self.members[self.member_start[j] as usize..self.member_start[j + 1] as usize];
-            let (x, y, z) = (&self.cloud.x, &self.cloud.y, &self.cloud.z);
-            let m = moments(x, y, z, idx.iter().map(|&i| i as usize));
-            let (vals, axes) = sym_eigen(m.cov);
-            let mut lo = [f64::INFINITY; 3];
-            let mut hi = [f64::NEG_INFINITY; 3];
-            let mut bb = [u32::MAX, u32::MAX, 0u32, 0u32];
-            self.depths.clear();
-            for &i in idx {
-                let p = self.cloud.point(i as usize);
-                self.depths.push(p[2] as f32);
-                let q = [p[0] - m.mean[0], p[1] - m.mean[1], p[2] - m.mean[2]];
-                for ax in 0..3 {
-                    let s = dot(q, axes[ax]);
-                    lo[ax] = lo[ax].min(s);
-                    hi[ax] = hi[ax].max(s);
-                }
-                let px = self.cloud.pixel[i as usize];
-                let (u, v) = (px % w, px / w);
-                bb[0] = bb[0].min(u);
-                bb[1] = bb[1].min(v);
-                bb[2] = bb[2].max(u);
-                bb[3] = bb[3].max(v);
-            }
-            // With decimation a point stands for its whole block.
-            bb[2] = (bb[2] / dcm * dcm + dcm - 1).min(w - 1);
-            bb[3] = (bb[3] / dcm * dcm + dcm - 1).min(depth.height - 1);
-            bb[0] = bb[0] / dcm * dcm;
-            bb[1] = bb[1] / dcm * dcm;
-            det.clusters.push(Cluster {
-                id: j as u32,
-                points: idx.len(),
-                centroid_mm: m.mean,
-                axes,
-                eigenvalues_mm2: [vals[0].max(0.0), vals[1].max(0.0), vals[2].max(0.0)],
-                extent_mm: [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]],
-                bbox_px: bb,
-                near_mm: near_quantile(&mut self.depths),
-            });
-        }
-        for i in 0..det.clusters.len() {
-            for j in i + 1..det.clusters.len() {
-                let (p, q) = (det.clusters[i].centroid_mm, det.clusters[j].centroid_mm);
-                let dd =
-                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
-                det.edges.push(Edge {
-                    a: i as u32,
-                    b: j as u32,
-                    distance_mm: dd,
-                });
-            }
-        }
+    }
 
-        // Step 7: eq. 14 and eq. 15.
+    /// Step 6: cluster `j`'s PCA (centroid, principal axes, extents) and its pixel box in the
+    /// `width` × `height` image (with decimation a point stands for its whole block).
+    fn describe_cluster(&mut self, j: usize, width: u32, height: u32) -> Cluster {
+        let idx = &self.members[self.member_start[j] as usize..self.member_start[j + 1] as usize];
+        let (x, y, z) = (&self.cloud.x, &self.cloud.y, &self.cloud.z);
+        let m = moments(x, y, z, idx.iter().map(|&i| i as usize));
+        let (vals, axes) = sym_eigen(m.cov);
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        let mut bb = [u32::MAX, u32::MAX, 0u32, 0u32];
+        self.depths.clear();
+        for &i in idx {
+            let p = self.cloud.point(i as usize);
+            self.depths.push(p[2] as f32);
+            let q = [p[0] - m.mean[0], p[1] - m.mean[1], p[2] - m.mean[2]];
+            for ax in 0..3 {
+                let s = dot(q, axes[ax]);
+                lo[ax] = lo[ax].min(s);
+                hi[ax] = hi[ax].max(s);
+            }
+            let px = self.cloud.pixel[i as usize];
+            let (u, v) = (px % width, px / width);
+            bb[0] = bb[0].min(u);
+            bb[1] = bb[1].min(v);
+            bb[2] = bb[2].max(u);
+            bb[3] = bb[3].max(v);
+        }
+        let dcm = self.cloud.decimation();
+        bb[2] = (bb[2] / dcm * dcm + dcm - 1).min(width - 1);
+        bb[3] = (bb[3] / dcm * dcm + dcm - 1).min(height - 1);
+        bb[0] = bb[0] / dcm * dcm;
+        bb[1] = bb[1] / dcm * dcm;
+        Cluster {
+            id: j as u32,
+            points: idx.len(),
+            centroid_mm: m.mean,
+            axes,
+            eigenvalues_mm2: [vals[0].max(0.0), vals[1].max(0.0), vals[2].max(0.0)],
+            extent_mm: [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]],
+            bbox_px: bb,
+            near_mm: near_quantile(&mut self.depths),
+        }
+    }
+
+    /// Step 7: the target (eq. 14) and S_{t+1} (eq. 15); status `no_objects` without a target.
+    fn choose_target(&self, det: &mut Detection) {
+        let cfg = &self.config;
         det.target = select_target_weighted(&det.clusters, &cfg.target, det.point_weight);
         det.control_state = control_state(det.target.as_ref(), &cfg.control, true);
-        if det.target.is_none() {
-            det.status = Status::NoObjects;
-            let at = if det.point_weight == 1.0 {
-                String::new()
-            } else {
-                format!(
-                    " ({} at this frame's decimation {})",
-                    crate::target::min_points_at(cfg.target.min_cluster_points, det.point_weight),
-                    self.cloud.decimation()
-                )
-            };
-            det.reason = Some(format!(
-                "{} clusters above the plane, none with at least target.min_cluster_points = {} points{at}",
-                det.clusters.len(),
-                cfg.target.min_cluster_points
-            ));
+        if det.target.is_some() {
+            return;
         }
-        let t6 = clock.now_ns();
-        times.scene = ms(t5, t6);
-        times.total = ms(t0, t6);
-        det.timing_ms = times;
-        Ok(det)
+        det.status = Status::NoObjects;
+        let at = if det.point_weight == 1.0 {
+            String::new()
+        } else {
+            format!(
+                " ({} at this frame's decimation {})",
+                crate::target::min_points_at(cfg.target.min_cluster_points, det.point_weight),
+                self.cloud.decimation()
+            )
+        };
+        det.reason = Some(format!(
+            "{} clusters above the plane, none with at least target.min_cluster_points = {} points{at}",
+            det.clusters.len(),
+            cfg.target.min_cluster_points
+        ));
     }
 
     /// Per-pixel labels of the last frame, `depth` being that frame: 0 no point / filtered,
@@ -620,7 +737,7 @@ impl Detector {
 
 #[cfg(test)]
 mod tests {
-    use super::near_quantile;
+    use super::*;
 
     #[test]
     fn near_quantile_is_the_nearest_rank_fifth_percentile() {
@@ -633,5 +750,58 @@ mod tests {
         let mut v: Vec<f32> = (0..96).map(|i| 400.0 + i as f32).collect();
         v.extend([50.0, 100.0, 100.0, 100.0]);
         assert_eq!(near_quantile(&mut v), 400.0);
+    }
+
+    fn cluster(id: u32, c: [f64; 3]) -> Cluster {
+        Cluster {
+            id,
+            points: 40,
+            centroid_mm: c,
+            axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            eigenvalues_mm2: [1.0; 3],
+            extent_mm: [10.0; 3],
+            bbox_px: [0, 0, 1, 1],
+            near_mm: c[2],
+        }
+    }
+
+    #[test]
+    fn the_scene_graph_joins_every_pair_of_centroids() {
+        let cs = [
+            cluster(0, [0.0, 0.0, 500.0]),
+            cluster(1, [30.0, 40.0, 500.0]),
+            cluster(2, [0.0, 0.0, 620.0]),
+        ];
+        let e = scene_graph(&cs);
+        let got: Vec<(u32, u32, f64)> = e.iter().map(|e| (e.a, e.b, e.distance_mm)).collect();
+        assert_eq!(got, [(0, 1, 50.0), (0, 2, 120.0), (1, 2, 130.0)]);
+        assert!(scene_graph(&cs[..1]).is_empty());
+    }
+
+    #[test]
+    fn a_frame_must_match_its_intrinsics_and_its_buffer() {
+        let intr = Intrinsics {
+            width: 4,
+            height: 3,
+            fx: 500.0,
+            fy: 500.0,
+            cx: 2.0,
+            cy: 1.5,
+        };
+        let data = [1000u16; 12];
+        fn view(data: &[u16], width: u32) -> DepthView<'_> {
+            DepthView {
+                width,
+                height: 3,
+                depth_unit_m: 0.001,
+                data,
+            }
+        }
+        assert!(check_frame(view(&data, 4), &intr).is_ok());
+        assert!(matches!(
+            check_frame(view(&data[..11], 4), &intr),
+            Err(CoreError::DepthSize { len: 11, .. })
+        ));
+        assert!(check_frame(view(&data, 3), &intr).is_err());
     }
 }

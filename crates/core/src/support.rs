@@ -121,6 +121,43 @@ fn signed(p: &Plane, x: f32, y: f32, z: f32) -> f32 {
     p.normal[0] as f32 * x + p.normal[1] as f32 * y + p.normal[2] as f32 * z + p.d_mm as f32
 }
 
+/// Which candidates can be horizontal (module doc, 1): with an IMU's up, normals within
+/// `plane.max_tilt_deg` of it; without, normals whose image direction is within
+/// `plane.max_roll_deg` of the image's up ([`image_up_cos`]).
+struct UpRule {
+    imu_up: Option<[f64; 3]>,
+    image_up: [f64; 3],
+    cos_tilt: f64,
+    cos_roll: f64,
+}
+
+impl UpRule {
+    fn new(cfg: &DetectConfig, imu_up: Option<[f64; 3]>) -> Self {
+        let pc = &cfg.plane;
+        Self {
+            imu_up,
+            image_up: unit([pc.up[0], pc.up[1], 0.0]).unwrap_or([0.0, -1.0, 0.0]),
+            cos_tilt: pc.max_tilt_deg.to_radians().cos(),
+            cos_roll: pc.max_roll_deg.to_radians().cos(),
+        }
+    }
+
+    /// The candidate's [`Candidate::up_cos`].
+    fn cos(&self, p: &Plane) -> f64 {
+        match self.imu_up {
+            Some(g) => p.normal[0] * g[0] + p.normal[1] * g[1] + p.normal[2] * g[2],
+            None => image_up_cos(p.normal, self.image_up),
+        }
+    }
+
+    fn is_horizontal(&self, up_cos: f64) -> bool {
+        match self.imu_up {
+            Some(_) => up_cos >= self.cos_tilt,
+            None => up_cos >= self.cos_roll,
+        }
+    }
+}
+
 impl SupportSearch {
     /// Finds the support plane of the cloud (x, y, z) in confidence order `order`, `first` being
     /// PROSAC's π* on the whole cloud. `up` is the unit up direction in the camera frame.
@@ -145,25 +182,41 @@ impl SupportSearch {
         self.owner.clear();
         self.owner.resize(n, 0);
         self.chosen = 0;
-        let image_up = unit([pc.up[0], pc.up[1], 0.0]).unwrap_or([0.0, -1.0, 0.0]);
-        let (cos_tilt, cos_roll) = (
-            pc.max_tilt_deg.to_radians().cos(),
-            pc.max_roll_deg.to_radians().cos(),
-        );
-        let up_cos = |p: &Plane| match imu_up {
-            Some(g) => p.normal[0] * g[0] + p.normal[1] * g[1] + p.normal[2] * g[2],
-            None => image_up_cos(p.normal, image_up),
-        };
-        let is_horizontal = |c: f64| match imu_up {
-            Some(_) => c >= cos_tilt,
-            None => c >= cos_roll,
-        };
-        self.push_candidate(x, y, z, first, tau, up_cos(&first.plane));
+        let up = UpRule::new(cfg, imu_up);
+        self.push_candidate(x, y, z, first, tau, up.cos(&first.plane));
         if pc.rule == PlaneRule::Largest {
             self.background.push(false);
             return first;
         }
-        while self.candidates.len() < pc.candidates {
+        self.fit_candidates(x, y, z, order, cfg, &up, prosac);
+        let chosen = self.pick_support(x, y, z, cfg, &up);
+        self.chosen = chosen;
+        self.mark_background(x, y, z, cfg);
+        let mut fit = self.candidates[chosen].fit;
+        if chosen != 0 {
+            let support = self.candidates[chosen].fit.plane;
+            fit.inliers = crate::prosac::support(x, y, z, &support, tau, 0);
+            fit.iterations = self.candidates.iter().map(|c| c.fit.iterations).sum();
+        }
+        fit
+    }
+
+    /// Further candidates after the first, up to `plane.candidates`: PROSAC again on the points
+    /// no candidate explains, in the same confidence order, with an eighth of the hypotheses.
+    #[allow(clippy::too_many_arguments)]
+    fn fit_candidates(
+        &mut self,
+        x: &[f32],
+        y: &[f32],
+        z: &[f32],
+        order: &[u32],
+        cfg: &DetectConfig,
+        up: &UpRule,
+        prosac: &mut Prosac,
+    ) {
+        let n = x.len();
+        let tau = cfg.prosac.tau_mm as f32;
+        while self.candidates.len() < cfg.plane.candidates {
             // The points no candidate explains, in confidence order.
             self.sx.clear();
             self.sy.clear();
@@ -204,97 +257,111 @@ impl SupportSearch {
             else {
                 break;
             };
-            self.push_candidate(x, y, z, fit, tau, up_cos(&fit.plane));
+            self.push_candidate(x, y, z, fit, tau, up.cos(&fit.plane));
         }
+    }
 
-        // Score: horizontal, something standing on it, nearest.
+    /// Steps 1–3 of the module doc: the index of the support among the candidates (horizontal,
+    /// something standing on it, not an object's top, the highest; else the largest horizontal
+    /// one; else the first).
+    fn pick_support(
+        &mut self,
+        x: &[f32],
+        y: &[f32],
+        z: &[f32],
+        cfg: &DetectConfig,
+        up: &UpRule,
+    ) -> usize {
+        let pc = &cfg.plane;
+        let tau = cfg.prosac.tau_mm as f32;
         // At most 8 candidates (validated): fixed arrays, no allocation per frame.
         let mut horizontal_buf = [0usize; 8];
         let mut nh = 0;
         for k in 0..self.candidates.len() {
-            if is_horizontal(self.candidates[k].up_cos) {
+            if up.is_horizontal(self.candidates[k].up_cos) {
                 horizontal_buf[nh] = k;
                 nh += 1;
             }
         }
         let horizontal = &horizontal_buf[..nh];
-        let chosen = if horizontal.is_empty() {
-            0
-        } else {
-            let largest = horizontal
-                .iter()
-                .map(|&k| self.candidates[k].fit.inliers)
-                .max()
-                .unwrap_or(0);
-            let floor = (largest as f64 * pc.min_support_ratio).ceil() as usize;
-            for &k in horizontal {
-                if self.candidates[k].fit.inliers >= floor {
-                    let s = self.standing(x, y, z, k, tau, pc.stand_height_mm as f32);
-                    self.candidates[k].standing = s;
-                }
+        if horizontal.is_empty() {
+            return 0;
+        }
+        let largest = horizontal
+            .iter()
+            .map(|&k| self.candidates[k].fit.inliers)
+            .max()
+            .unwrap_or(0);
+        let floor = (largest as f64 * pc.min_support_ratio).ceil() as usize;
+        for &k in horizontal {
+            if self.candidates[k].fit.inliers >= floor {
+                let s = self.standing(x, y, z, k, tau, pc.stand_height_mm as f32);
+                self.candidates[k].standing = s;
             }
-            // A plane whose centroid stands on a larger horizontal one (between τ and
-            // `stand_height_mm` above it) is an object's face (a box top with something stacked
-            // on it, a tilted lid), not the support.
-            let c = &self.candidates;
-            let object_top = |k: usize| {
-                horizontal.iter().any(|&j| {
-                    let h = c[j].fit.plane.signed_distance_mm(c[k].centroid_mm);
-                    j != k
-                        && c[j].fit.inliers > c[k].fit.inliers
-                        && h > cfg.prosac.tau_mm
-                        && h <= pc.stand_height_mm
-                })
-            };
-            // Of the planes with objects on them, the highest: start from the largest and move
-            // to any that lies above it (its centroid more than 3τ over the current choice).
-            let mut stood_on: Option<usize> = None;
-            let mut eligible_buf = [0usize; 8];
-            let mut ne = 0;
-            for &k in horizontal {
-                if c[k].fit.inliers >= floor
-                    && c[k].standing >= pc.min_standing_points
-                    && !object_top(k)
-                {
-                    eligible_buf[ne] = k;
-                    ne += 1;
-                }
+        }
+        // A plane whose centroid stands on a larger horizontal one (between τ and
+        // `stand_height_mm` above it) is an object's face (a box top with something stacked
+        // on it, a tilted lid), not the support.
+        let c = &self.candidates;
+        let object_top = |k: usize| {
+            horizontal.iter().any(|&j| {
+                let h = c[j].fit.plane.signed_distance_mm(c[k].centroid_mm);
+                j != k
+                    && c[j].fit.inliers > c[k].fit.inliers
+                    && h > cfg.prosac.tau_mm
+                    && h <= pc.stand_height_mm
+            })
+        };
+        // Of the planes with objects on them, the highest: start from the largest and move
+        // to any that lies above it (its centroid more than 3τ over the current choice).
+        let mut stood_on: Option<usize> = None;
+        let mut eligible_buf = [0usize; 8];
+        let mut ne = 0;
+        for &k in horizontal {
+            if c[k].fit.inliers >= floor
+                && c[k].standing >= pc.min_standing_points
+                && !object_top(k)
+            {
+                eligible_buf[ne] = k;
+                ne += 1;
             }
-            let eligible = &mut eligible_buf[..ne];
-            eligible.sort_unstable_by_key(|&k| (usize::MAX - c[k].fit.inliers, k));
-            for &k in eligible.iter() {
-                match stood_on {
-                    None => stood_on = Some(k),
-                    Some(b) => {
-                        if c[b].fit.plane.signed_distance_mm(c[k].centroid_mm)
-                            > 3.0 * cfg.prosac.tau_mm
-                        {
-                            stood_on = Some(k);
-                        }
+        }
+        let eligible = &mut eligible_buf[..ne];
+        eligible.sort_unstable_by_key(|&k| (usize::MAX - c[k].fit.inliers, k));
+        for &k in eligible.iter() {
+            match stood_on {
+                None => stood_on = Some(k),
+                Some(b) => {
+                    if c[b].fit.plane.signed_distance_mm(c[k].centroid_mm) > 3.0 * cfg.prosac.tau_mm
+                    {
+                        stood_on = Some(k);
                     }
                 }
             }
-            stood_on.unwrap_or_else(|| {
-                horizontal
-                    .iter()
-                    .copied()
-                    .max_by_key(|&k| (c[k].fit.inliers, usize::MAX - k))
-                    .unwrap_or(0)
-            })
-        };
-        self.chosen = chosen;
+        }
+        stood_on.unwrap_or_else(|| {
+            horizontal
+                .iter()
+                .copied()
+                .max_by_key(|&k| (c[k].fit.inliers, usize::MAX - k))
+                .unwrap_or(0)
+        })
+    }
 
-        // Rise of the other candidates above the chosen support: walls are background. A
-        // candidate is a wall when most of its inliers rise above half `stand_height_mm`; its
-        // highest inlier alone is not enough, since a plane through an object's face also takes
-        // in the few far points (the room beyond the table) that happen to lie on it.
+    /// Rise of the other candidates above the chosen support: walls are background. A
+    /// candidate is a wall when most of its inliers rise above half `stand_height_mm`; its
+    /// highest inlier alone is not enough, since a plane through an object's face also takes
+    /// in the few far points (the room beyond the table) that happen to lie on it.
+    fn mark_background(&mut self, x: &[f32], y: &[f32], z: &[f32], cfg: &DetectConfig) {
+        let pc = &cfg.plane;
+        let chosen = self.chosen;
         let support = self.candidates[chosen].fit.plane;
         let k_all = self.candidates.len();
         let mut rise = [0f32; 8];
         let mut high = [0usize; 8];
         let mut total = [0usize; 8];
         let half = (pc.stand_height_mm * 0.5) as f32;
-        for i in 0..n {
+        for i in 0..x.len() {
             let o = self.owner[i] as usize;
             if o != 0 && o - 1 != chosen {
                 let h = signed(&support, x[i], y[i], z[i]);
@@ -309,12 +376,6 @@ impl SupportSearch {
                 k != chosen && f64::from(rise[k]) > pc.stand_height_mm && 2 * high[k] >= total[k],
             );
         }
-        let mut fit = self.candidates[chosen].fit;
-        if chosen != 0 {
-            fit.inliers = crate::prosac::support(x, y, z, &support, tau, 0);
-            fit.iterations = self.candidates.iter().map(|c| c.fit.iterations).sum();
-        }
-        fit
     }
 
     /// Whether point `i` (of the cloud the search ran on) lies on a rejected candidate plane that

@@ -23,7 +23,7 @@ use zenoh::Wait;
 use crate::cdr::{CameraInfoMsg, DepthImageMsg, Header, Time};
 use crate::codec::{decode_end, decode_frame, encode_end, encode_frame, Codec};
 use crate::now_unix_ns;
-use crate::ros2::{self, Attachment, EntityKind, NodeIdentity, Qos, RosType};
+use crate::ros2::{self, Attachment, Endpoint, EntityKind, NodeIdentity, Qos, RosType};
 use crate::session::NetConfig;
 
 /// The liveliness key of a node on `key`: `key/alive/<zid>`.
@@ -48,8 +48,14 @@ impl RosPublisher {
         ty: &RosType,
     ) -> anyhow::Result<Self> {
         let key = ros2::topic_key(node.domain, topic, ty);
-        let token_key =
-            node.entity_token(entity_id, EntityKind::Publisher, topic, ty, Qos::default());
+        let endpoint = Endpoint {
+            entity_id,
+            kind: EntityKind::Publisher,
+            topic,
+            ty,
+            qos: Qos::default(),
+        };
+        let token_key = node.entity_token(&endpoint);
         let publisher = session
             .declare_publisher(key.clone())
             .wait()
@@ -61,7 +67,7 @@ impl RosPublisher {
             .map_err(|e| anyhow::anyhow!("declaring the ROS 2 token {token_key}: {e}"))?;
         Ok(Self {
             publisher,
-            gid: ros2::gid_of(&token_key),
+            gid: node.entity_gid(&endpoint),
             seq: 0,
             _token: token,
         })

@@ -1,21 +1,25 @@
-//! ROS 2 over Zenoh as `rmw_zenoh_cpp` lays it out (its `docs/design.md` and
-//! `liveliness_utils.cpp`, the Jazzy / Kilted / Rolling layout, rmw_zenoh 0.2 – 0.6): so a ROS 2
-//! system running `rmw_zenoh_cpp` lists, echoes and records exograsp's topics without exograsp
-//! linking ROS.
+//! ROS 2 over Zenoh as `rmw_zenoh_cpp` lays it out (its `docs/design.md`,
+//! `liveliness_utils.cpp`, `qos.cpp` and `attachment_helpers.cpp`): so a ROS 2 system running
+//! `rmw_zenoh_cpp` lists, echoes and records exograsp's topics without exograsp linking ROS. The
+//! releases this layout matches (Jazzy ≥ 0.2.4, Kilted, Lyrical, Rolling ≥ 0.6.0) and those it
+//! does not are listed in `docs/ros2.md`.
 //!
 //! - Data: key `<domain>/<topic without leading or trailing />/<DDS type name>/<type hash>`,
 //!   e.g. `0/exograsp/camera/depth/image_raw/sensor_msgs::msg::dds_::Image_/RIHS01_d31d…`;
 //!   the payload is the CDR message ([`crate::cdr`]).
 //! - Attachment of every sample: `int64` sequence number, `int64` source timestamp (ns since the
 //!   Unix epoch), the 16-byte publisher GID, in Zenoh's serialisation (little-endian integers,
-//!   the array as a LEB128 length and its bytes: 33 bytes).
+//!   the array as a LEB128 length and its bytes: 33 bytes; rmw_zenoh PR #601).
 //! - Discovery: liveliness tokens
 //!   `@ros2_lv/<domain>/<zid>/<node id>/<entity id>/<NN|MP|MS|SS|SC>/<enclave>/<namespace>/<node>`
 //!   and, for publishers and subscriptions, `/<topic>/<type>/<type hash>/<QoS>`, every name
-//!   with `/` replaced by `%`.
+//!   with `/` replaced by `%`; the QoS written explicitly ([`Qos::token`]).
+//! - GID: XXH3-128 of the token as a receiving `rmw_zenoh_cpp` rebuilds it ([`gid_of`],
+//!   [`NodeIdentity::entity_gid`]), so the publisher GID of a message and the graph's agree.
 //!
-//! The type hashes are ROS 2 Jazzy's (`RIHS01_` + the SHA-256 of the type description, as
-//! `rosidl` generates them into `share/<package>/msg/<Type>.json`).
+//! The type hashes are `RIHS01_` + the SHA-256 of the type description, as `rosidl` generates
+//! them into `share/<package>/msg/<Type>.json`; they are the same in Jazzy, Kilted and Rolling
+//! (`scripts/ros2/type_hashes.py` computes them with ROS 2's generator).
 
 /// A ROS 2 message type exograsp publishes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,22 +138,92 @@ pub fn topic_key(domain: u32, topic: &str, ty: &RosType) -> String {
     )
 }
 
-/// QoS of a topic in the form rmw_zenoh writes into tokens: each field left empty when it is
-/// the default (reliable, volatile, keep last 10, no deadline / lifespan, automatic liveliness).
+/// Reliability, as `rmw_qos_reliability_policy_e` numbers it (`rmw/types.h`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Reliability {
+    /// `RMW_QOS_POLICY_RELIABILITY_RELIABLE` = 1.
+    #[default]
+    Reliable,
+    /// `RMW_QOS_POLICY_RELIABILITY_BEST_EFFORT` = 2.
+    BestEffort,
+}
+
+impl Reliability {
+    /// The enum's number in `rmw/types.h`.
+    pub fn rmw_value(self) -> u32 {
+        match self {
+            Reliability::Reliable => 1,
+            Reliability::BestEffort => 2,
+        }
+    }
+}
+
+/// `RMW_QOS_POLICY_DURABILITY_VOLATILE` (`rmw/types.h`): the only durability exograsp offers
+/// (it keeps no publication cache, so it cannot serve TRANSIENT_LOCAL's late joiners).
+pub const DURABILITY_VOLATILE: u32 = 2;
+
+/// `RMW_QOS_POLICY_HISTORY_KEEP_LAST` (`rmw/types.h`).
+pub const HISTORY_KEEP_LAST: u32 = 1;
+
+/// The QoS that `rmw_zenoh_cpp` assumes for every field left empty in a token: its
+/// `QoS::default_qos()` (`src/detail/qos.cpp`) — reliable, volatile, keep last **42**, infinite
+/// deadline, lifespan and lease, automatic liveliness. The same in every release of Jazzy
+/// ≥ 0.2.3, Kilted, Lyrical and Rolling ≥ 0.5.0; before those (`rmw_zenoh` PR #521) the default
+/// durability was TRANSIENT_LOCAL, which is why exograsp writes every field it sets explicitly.
+pub const RMW_ZENOH_DEFAULT_DEPTH: u32 = 42;
+
+/// The QoS of an exograsp publisher, written explicitly into its liveliness token: reliability,
+/// durability VOLATILE, history KEEP_LAST with its depth. Deadline, lifespan and liveliness stay
+/// empty: every `rmw_zenoh` release reads them as infinite / AUTOMATIC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Qos {
-    /// Best effort instead of reliable.
-    pub best_effort: bool,
-    /// History depth, `None` for the default (10).
-    pub depth: Option<u32>,
+    /// Reliable (the default) or best effort.
+    pub reliability: Reliability,
+    /// History depth (KEEP_LAST), messages.
+    pub depth: u32,
+}
+
+impl Default for Qos {
+    /// Reliable, volatile, keep last 10: `rmw_qos_profile_default`, what a ROS 2 publisher gets
+    /// when it names no profile.
+    fn default() -> Self {
+        Self {
+            reliability: Reliability::Reliable,
+            depth: Self::DEFAULT_DEPTH,
+        }
+    }
 }
 
 impl Qos {
-    /// `<reliability>:<durability>:<history>,<depth>:<deadline s>,<ns>:<lifespan s>,<ns>:<liveliness>,<s>,<ns>`.
+    /// The depth of `rmw_qos_profile_default` (`RMW_QOS_POLICY_DEPTH_SYSTEM_DEFAULT` aside).
+    pub const DEFAULT_DEPTH: u32 = 10;
+
+    /// The token's QoS field, every field exograsp sets written out:
+    /// `<reliability>:<durability>:<history>,<depth>:<deadline s>,<ns>:<lifespan s>,<ns>:<liveliness>,<lease s>,<ns>`,
+    /// e.g. `1:2:1,10:,:,:,,` (reliable, volatile, keep last 10).
     pub fn token(&self) -> String {
-        // rmw_qos_reliability_policy_e: 2 = best effort.
-        let reliability = if self.best_effort { "2" } else { "" };
-        let depth = self.depth.map(|d| d.to_string()).unwrap_or_default();
+        format!(
+            "{}:{DURABILITY_VOLATILE}:{HISTORY_KEEP_LAST},{}:,:,:,,",
+            self.reliability.rmw_value(),
+            self.depth
+        )
+    }
+
+    /// The same QoS as `rmw_zenoh_cpp`'s `qos_to_keyexpr` writes it: each field equal to its
+    /// `default_qos()` left empty (e.g. `::,10:,:,:,,`). A receiving `rmw_zenoh` parses a token and
+    /// rebuilds its key with this form before it hashes it into the entity's GID
+    /// (`liveliness_utils.cpp`, `Entity::Entity`), so this is the form the GID is taken of.
+    pub fn rmw_zenoh_canonical(&self) -> String {
+        let reliability = match self.reliability {
+            Reliability::Reliable => String::new(),
+            r => r.rmw_value().to_string(),
+        };
+        let depth = if self.depth == RMW_ZENOH_DEFAULT_DEPTH {
+            String::new()
+        } else {
+            self.depth.to_string()
+        };
+        // Durability VOLATILE and history KEEP_LAST are rmw_zenoh's defaults: empty.
         format!("{reliability}::,{depth}:,:,:,,")
     }
 }
@@ -209,38 +283,62 @@ impl NodeIdentity {
         self.prefix(self.node_id, EntityKind::Node)
     }
 
-    /// The token of a publisher or subscription `entity_id` of this node on `topic`.
-    pub fn entity_token(
-        &self,
-        entity_id: u32,
-        kind: EntityKind,
-        topic: &str,
-        ty: &RosType,
-        qos: Qos,
-    ) -> String {
+    /// The token of a publisher or subscription of this node, with its QoS written explicitly
+    /// ([`Qos::token`]).
+    pub fn entity_token(&self, e: &Endpoint<'_>) -> String {
+        self.entity_key(e, &e.qos.token())
+    }
+
+    /// The same token as a receiving `rmw_zenoh_cpp` rebuilds it from its parts (the QoS in
+    /// its canonical form, [`Qos::rmw_zenoh_canonical`]): the string its graph hashes into the
+    /// entity's GID.
+    pub fn entity_token_as_rebuilt(&self, e: &Endpoint<'_>) -> String {
+        self.entity_key(e, &e.qos.rmw_zenoh_canonical())
+    }
+
+    /// The entity's GID as the ROS 2 graph of `rmw_zenoh_cpp` holds it ([`gid_of`] of
+    /// [`NodeIdentity::entity_token_as_rebuilt`]); the attachment of each sample carries it, so
+    /// a message's publisher GID and the graph's are the same.
+    pub fn entity_gid(&self, e: &Endpoint<'_>) -> [u8; 16] {
+        gid_of(&self.entity_token_as_rebuilt(e))
+    }
+
+    fn entity_key(&self, e: &Endpoint<'_>, qos_field: &str) -> String {
         format!(
-            "{}/{}/{}/{}/{}",
-            self.prefix(entity_id, kind),
-            mangle(topic),
-            ty.dds_name,
-            ty.hash,
-            qos.token()
+            "{}/{}/{}/{}/{qos_field}",
+            self.prefix(e.entity_id, e.kind),
+            mangle(e.topic),
+            e.ty.dds_name,
+            e.ty.hash,
         )
     }
 }
 
-/// A publisher's 16-byte GID: derived from its liveliness token (rmw_zenoh hashes the token
-/// with XXH3-128; exograsp uses FNV-1a 128, which gives a different but equally stable and
-/// distinct id — subscribers only compare GIDs).
+/// A publisher or subscription of a node: what its liveliness token names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Endpoint<'a> {
+    /// Its id within the session (the node's own id is the node's).
+    pub entity_id: u32,
+    /// Publisher or subscription.
+    pub kind: EntityKind,
+    /// The fully qualified topic.
+    pub topic: &'a str,
+    /// The message type.
+    pub ty: &'a RosType,
+    /// Its QoS.
+    pub qos: Qos,
+}
+
+/// `rmw_zenoh_cpp`'s GID of an entity whose (rebuilt) liveliness token is `token`:
+/// `simplified_XXH3_128bits(token)` — XXH3-128, seed 0, of the token's bytes — stored as the
+/// low 64 bits then the high 64 bits, each little endian (`memcpy` of `low64`, then of `high64`,
+/// on a little-endian host).
 pub fn gid_of(token: &str) -> [u8; 16] {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-    let mut h = OFFSET;
-    for b in token.bytes() {
-        h ^= u128::from(b);
-        h = h.wrapping_mul(PRIME);
-    }
-    h.to_le_bytes()
+    let h = twox_hash::XxHash3_128::oneshot(token.as_bytes());
+    let mut gid = [0u8; 16];
+    gid[..8].copy_from_slice(&(h as u64).to_le_bytes());
+    gid[8..].copy_from_slice(&((h >> 64) as u64).to_le_bytes());
+    gid
 }
 
 /// The attachment of a sample.
@@ -306,6 +404,16 @@ mod tests {
         }
     }
 
+    fn publisher<'a>(entity_id: u32, topic: &'a str, ty: &'a RosType) -> Endpoint<'a> {
+        Endpoint {
+            entity_id,
+            kind: EntityKind::Publisher,
+            topic,
+            ty,
+            qos: Qos::default(),
+        }
+    }
+
     #[test]
     fn keys_follow_rmw_zenoh() {
         assert_eq!(
@@ -327,31 +435,96 @@ mod tests {
             n.node_token(),
             "@ros2_lv/0/aac3178e146ba6f1fc6e6a4085e77f21/0/0/NN/%/%exograsp/camera"
         );
-        assert_eq!(
-            n.entity_token(
-                3,
-                EntityKind::Publisher,
-                "/exograsp/camera/depth/image_raw",
-                &IMAGE,
-                Qos::default()
-            ),
-            "@ros2_lv/0/aac3178e146ba6f1fc6e6a4085e77f21/0/3/MP/%/%exograsp/camera/\
+        let topic = "/exograsp/camera/depth/image_raw";
+        let prefix = "@ros2_lv/0/aac3178e146ba6f1fc6e6a4085e77f21/0/3/MP/%/%exograsp/camera/\
              %exograsp%camera%depth%image_raw/sensor_msgs::msg::dds_::Image_/\
-             RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47/::,:,:,:,,"
+             RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47/";
+        let e = publisher(3, topic, &IMAGE);
+        assert_eq!(n.entity_token(&e), format!("{prefix}1:2:1,10:,:,:,,"));
+        assert_eq!(
+            n.entity_token_as_rebuilt(&e),
+            format!("{prefix}::,10:,:,:,,")
         );
         let root = NodeIdentity {
             namespace: "/".into(),
             ..node()
         };
         assert!(root.node_token().ends_with("/NN/%/%/camera"));
+    }
+
+    #[test]
+    fn qos_is_explicit_and_its_canonical_form_leaves_rmw_zenoh_defaults_empty() {
+        let q = |reliability, depth| Qos { reliability, depth };
+        assert_eq!(Qos::default(), q(Reliability::Reliable, 10));
+        assert_eq!(q(Reliability::BestEffort, 5).token(), "2:2:1,5:,:,:,,");
+        assert_eq!(q(Reliability::Reliable, 42).token(), "1:2:1,42:,:,:,,");
+        // rmw_zenoh's qos_to_keyexpr: a field equal to default_qos() (reliable, volatile, keep
+        // last 42, …) is written empty.
         assert_eq!(
-            Qos {
-                best_effort: true,
-                depth: Some(5)
-            }
-            .token(),
+            q(Reliability::Reliable, 10).rmw_zenoh_canonical(),
+            "::,10:,:,:,,"
+        );
+        assert_eq!(
+            q(Reliability::Reliable, 42).rmw_zenoh_canonical(),
+            "::,:,:,:,,"
+        );
+        assert_eq!(
+            q(Reliability::BestEffort, 5).rmw_zenoh_canonical(),
             "2::,5:,:,:,,"
         );
+        // Six `:`-separated groups, as keyexpr_to_qos requires.
+        for t in [Qos::default().token(), Qos::default().rmw_zenoh_canonical()] {
+            assert_eq!(t.split(':').count(), 6, "{t}");
+        }
+    }
+
+    /// GIDs computed by `simplified_XXH3_128bits` of `rmw_zenoh_cpp`
+    /// (`src/detail/simplified_xxhash3.cpp`, release 0.12.0) on these strings, stored as
+    /// rmw_zenoh stores them (low 64 bits, then high 64, little endian): one string in each of
+    /// XXH3's length classes (0–16, 17–128, 129–240, > 240 bytes).
+    #[test]
+    fn gids_match_rmw_zenohs_xxh3() {
+        let z = "aac3178e146ba6f1fc6e6a4085e77f21";
+        let image = IMAGE.hash;
+        let info = CAMERA_INFO.hash;
+        let vectors = [
+            (String::new(), "7f498d4624c30160d8984701d306aa99"),
+            ("@ros2_lv/7".into(), "5ef4d71b8816b56810ccb90ba22d6813"),
+            (
+                format!("@ros2_lv/0/{z}/0/0/NN/%/%exograsp/exograsp_camera"),
+                "b6ccee0898a40215034bbaeeb42122dd",
+            ),
+            (
+                format!(
+                    "@ros2_lv/0/{z}/0/1/MP/%/%exograsp/exograsp_camera/\
+                     %exograsp%camera%depth%image_raw/sensor_msgs::msg::dds_::Image_/{image}/\
+                     ::,10:,:,:,,"
+                ),
+                "0da9407f07697b53d16e3868a0c0b818",
+            ),
+            (
+                format!(
+                    "@ros2_lv/7/{z}/0/2/MP/%/%lab%left_arm%exograsp/exograsp_camera/\
+                     %lab%left_arm%exograsp%camera%depth%camera_info/\
+                     sensor_msgs::msg::dds_::CameraInfo_/{info}/2::,5:,:,:,,"
+                ),
+                "438df548c9dce6bc34215c28038fc173",
+            ),
+        ];
+        for (token, hex) in &vectors {
+            let gid: String = gid_of(token).iter().map(|b| format!("{b:02x}")).collect();
+            assert_eq!(&gid, hex, "{} bytes: {token}", token.len());
+        }
+        assert_eq!(vectors[4].0.len(), 260);
+        // The publisher's GID is that of the token as a receiving rmw_zenoh rebuilds it.
+        let n = NodeIdentity {
+            name: "exograsp_camera".into(),
+            ..node()
+        };
+        let topic = "/exograsp/camera/depth/image_raw";
+        let e = publisher(1, topic, &IMAGE);
+        assert_eq!(n.entity_gid(&e), gid_of(&vectors[3].0));
+        assert_ne!(n.entity_gid(&e), gid_of(&n.entity_token(&e)));
     }
 
     #[test]

@@ -7,32 +7,39 @@
 #     against the local runs, camera node + host + glove node on `exograsp virtual-mcu` doing
 #     the whole grasp, and the faults (camera node killed, the network cut, glove node killed)
 #     with their re-arms;
-#   - the independent Python client (scripts/zenoh/ros2_client_check.py, eclipse-zenoh and pypng
-#     from PyPI in a venv under target/): the ROS 2 depth topic bit-exact against the PNGs, the
-#     attachments and the liveliness tokens — run by the test `an_independent_python_client_…`.
+#   - ROS 2's own code as the reference (Python venv of scripts/ros2/venv.sh: ROS 2's wheels —
+#     rclpy, sensor_msgs, rmw_fastrtps_cpp, rosidl's type-description generator — eclipse-zenoh,
+#     pypng, xxhash, from PyPI): exograsp-net's `rclpy` test (every message type read by rclpy
+#     and equal to its serialisation outside padding, the type hashes ROS 2's generator's) and
+#     the independent client scripts/zenoh/ros2_client_check.py (camera, glove node and host
+#     over Zenoh; the three topics decoded by rclpy, tokens, QoS and GIDs by rmw_zenoh_cpp's
+#     rules) — run by the test `an_independent_python_client_…`.
 #
 # Env: CARGO_TARGET_DIR (default cargo's; sharing the workspace target reuses every dependency),
-# EXOGRASP_ZENOH_PY_DIR (default target/zenoh-py: the venv).
+# EXOGRASP_ZENOH_PY_DIR (default target/zenoh-py: the venv lives in its venv/),
+# EXOGRASP_SKIP_ROS2_CHECKS=1: when the wheels cannot be installed, skip the ROS 2 checks and
+# say so instead of failing (without it a failed install fails the step).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$PWD
 dir="${EXOGRASP_ZENOH_PY_DIR:-$root/target/zenoh-py}"
 
-if ! python3 -c 'import venv, ensurepip' 2>/dev/null; then
-    echo "== zenoh: apt-get install python3-venv"
-    apt-get update -qq && apt-get install -y -qq python3-venv >/dev/null
+echo "== zenoh: ROS 2 reference venv (scripts/ros2/venv.sh)"
+if bash scripts/ros2/venv.sh "$dir/venv"; then
+    export EXOGRASP_ROS2_PYTHON="$dir/venv/bin/python"
+    # The tests fail, rather than skip, without it.
+    export EXOGRASP_ROS2_REQUIRED=1
+elif [[ "${EXOGRASP_SKIP_ROS2_CHECKS:-}" == 1 ]]; then
+    echo "== zenoh: SKIPPING the ROS 2 checks (rclpy, the independent client): the wheels did not install and EXOGRASP_SKIP_ROS2_CHECKS=1"
+else
+    echo "== zenoh: FAILED: the ROS 2 wheels did not install (set EXOGRASP_SKIP_ROS2_CHECKS=1 to skip those checks)" >&2
+    exit 1
 fi
-echo "== zenoh: Python client venv (eclipse-zenoh, pypng from PyPI)"
-if ! "$dir/venv/bin/python" -c 'import zenoh, png' 2>/dev/null; then
-    python3 -m venv --clear "$dir/venv"
-    "$dir/venv/bin/pip" install -q --disable-pip-version-check 'eclipse-zenoh==1.10.2' 'pypng==0.20220715.0'
-fi
-export EXOGRASP_ZENOH_PYTHON="$dir/venv/bin/python"
 
 echo "== zenoh: clippy (--features zenoh)"
 cargo clippy -p exograsp-net -p exograsp-runtime -p exograsp --all-targets --features exograsp/zenoh -- -D warnings
 
 # One cargo call for both packages: one feature set, so Zenoh and its dependencies are built once
 # (two calls unify features differently and rebuild ~40 crates).
-echo "== zenoh: tests of exograsp-net, the multi-process tests and the Python client (--features zenoh)"
-cargo test -p exograsp-net -p exograsp --features exograsp/zenoh --lib --test loopback --test zenoh_nodes
+echo "== zenoh: tests of exograsp-net (rclpy among them), the multi-process tests and the Python client (--features zenoh)"
+cargo test -p exograsp-net -p exograsp --features exograsp/zenoh --lib --test loopback --test rclpy --test zenoh_nodes

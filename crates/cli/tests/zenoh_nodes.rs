@@ -1102,16 +1102,24 @@ fn glove_node_killed_mid_close_opens_the_glove_and_recovers_after_a_rearm() {
     assert_eq!(rel["open"], true, "{rel}");
 }
 
-/// The independent client: `scripts/zenoh/ros2_client_check.py` (eclipse-zenoh and pypng, no
-/// exograsp code) reads the ROS 2 depth topic of a camera node playing the PNG frame folder and
-/// checks it bit-exact against the PNGs, the attachments and the liveliness tokens. Needs
-/// `EXOGRASP_ZENOH_PYTHON` (a Python with `zenoh` and `png`; `scripts/ci/zenoh.sh` makes one);
-/// without it the test says so and does nothing.
+/// The independent client: `scripts/zenoh/ros2_client_check.py` (ROS 2's own code — rclpy,
+/// rosidl's generator — eclipse-zenoh, pypng and xxhash; no exograsp code) runs a camera node
+/// looping the PNG frame folder, a glove node on `exograsp virtual-mcu` and a host arming it,
+/// reads the three ROS 2 topics with rclpy (the images bit-exact against the PNGs, the camera
+/// info against the folder's intrinsics, the servo command), and checks keys, attachments,
+/// GIDs, liveliness tokens and QoS by rmw_zenoh_cpp's rules. Needs `EXOGRASP_ROS2_PYTHON` (a
+/// Python made by `scripts/ros2/venv.sh`; `scripts/ci/zenoh.sh` sets it); without it the test
+/// says it skipped, unless `EXOGRASP_ROS2_REQUIRED` is set, when that is a failure.
 #[test]
-fn an_independent_python_client_reads_the_ros2_depth_topic_bit_exact() {
-    let Some(python) = std::env::var_os("EXOGRASP_ZENOH_PYTHON") else {
+fn an_independent_python_client_reads_the_ros2_topics_as_ros2_does() {
+    let Some(python) = std::env::var_os("EXOGRASP_ROS2_PYTHON") else {
+        assert!(
+            std::env::var_os("EXOGRASP_ROS2_REQUIRED").is_none(),
+            "EXOGRASP_ROS2_REQUIRED is set but EXOGRASP_ROS2_PYTHON is not: the client cannot \
+             run (scripts/ros2/venv.sh makes the Python)"
+        );
         eprintln!(
-            "skipped: EXOGRASP_ZENOH_PYTHON is not set (a Python with eclipse-zenoh and pypng; \
+            "skipped: EXOGRASP_ROS2_PYTHON is not set (a Python made by scripts/ros2/venv.sh; \
              scripts/ci/zenoh.sh sets it)"
         );
         return;
@@ -1131,5 +1139,6 @@ fn an_independent_python_client_reads_the_ros2_depth_topic_bit_exact() {
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(stdout.contains("ok: 9 images bit-exact"), "{stdout}");
+    assert!(stdout.contains("ok: "), "{stdout}");
+    assert!(stdout.contains("(9 PNGs) bit-exact"), "{stdout}");
 }

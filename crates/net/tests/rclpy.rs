@@ -24,6 +24,9 @@ use serde_json::{json, Value};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
+/// exograsp's decoder on a payload: whether it gives back the message encoded.
+type DecodesBack = Box<dyn Fn(&[u8]) -> Result<bool, String>>;
+
 /// One message: its encoding, and its fields as rclpy names them.
 struct Case {
     name: String,
@@ -31,7 +34,7 @@ struct Case {
     payload: Vec<u8>,
     fields: Value,
     /// exograsp's decoder on rclpy's bytes gives back the message encoded.
-    decodes_back: Box<dyn Fn(&[u8]) -> Result<bool, String>>,
+    decodes_back: DecodesBack,
 }
 
 fn hex(b: &[u8]) -> Value {

@@ -61,6 +61,14 @@ pub enum SimError {
     /// An error of the core types (e.g. invalid intrinsics).
     #[error(transparent)]
     Core(#[from] exograsp_core::CoreError),
+    /// A real capture that cannot be used (a label image of another size, no table, …).
+    #[error("{path}: {message}")]
+    Capture {
+        /// The capture's depth file (or the file at fault).
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
 }
 
 /// Shorthand for an [`SimError::InvalidParameter`].

@@ -14,7 +14,8 @@
 //! | approach sequences (RSR protocol) | [`approach`] |
 //! | the whole grasp protocol, withdraw, pass-by, rest | [`protocol`] |
 //! | a live [`exograsp_io::DepthSource`] of a sequence | [`source`] |
-//! | files (PNG, JSON) | [`output`] (the only module doing I/O) |
+//! | approach sequences rendered from real captures | [`real`] |
+//! | files (PNG, JSON) | [`output`] (I/O, with [`real::load`] which reads captures) |
 //!
 //! Everything is seeded: frame `i` of a set is a pure function of the set's seed and `i`
 //! ([`frame_seed`]), so sets are reproducible bit for bit and can be generated in parallel.
@@ -28,6 +29,7 @@ pub mod geometry;
 pub mod layout;
 pub mod output;
 pub mod protocol;
+pub mod real;
 pub mod render;
 pub mod scene;
 pub mod sensor;
@@ -370,6 +372,10 @@ impl ApproachSpec {
             grasp_expected: seq.protocol.grasp_expected(),
             held: seq.carried(frame).is_some(),
             hand_occlusion: seq.hand_occlusion(frame),
+            near_surface_mm: None,
+            object_extent_mm: None,
+            source: None,
+            unseen_share: None,
         });
         Ok(f)
     }

@@ -12,7 +12,8 @@
 //! ```
 //! An approach set (`exograsp sim approach --out DIR`) has `DIR/manifest.json` and one directory
 //! per sequence, `DIR/seq_NNN_OBJECT/`, holding `intrinsics.json` and `frame_NNNN_{depth,label}.png`,
-//! `frame_NNNN_gt.json`.
+//! `frame_NNNN_gt.json`. A set from real captures (`--from-real`) is laid out the same way; its
+//! manifest lists the captures, their objects, every sequence's path and the draws rejected.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -22,6 +23,7 @@ use exograsp_io::{write_atomic, write_depth_png, write_label_png, Overwrite};
 use serde::Serialize;
 
 use crate::error::SimError;
+use crate::real::{NoPath, RealSequence, RealSpec};
 use crate::{ApproachSpec, Frame, ScenesSpec};
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
@@ -265,6 +267,149 @@ pub fn write_approach(
         )
     })?;
     Ok(Written { frames: total })
+}
+
+/// What [`write_real`] produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RealWritten {
+    /// Sequences written.
+    pub sequences: usize,
+    /// Frames written.
+    pub frames: usize,
+    /// Targets for which no acceptable path was found.
+    pub not_drawn: Vec<NoPath>,
+}
+
+/// Writes every sequence of a set from real captures into `dir/seq_NNN_OBJECT/` on `threads`
+/// threads; targets without an acceptable path are listed in the manifest and skipped.
+pub fn write_real(dir: &Path, spec: &RealSpec, threads: usize) -> Result<RealWritten, SimError> {
+    spec.validate()?;
+    let n = spec.targets.len();
+    let slots: Vec<std::sync::Mutex<Option<Result<RealSequence, NoPath>>>> =
+        (0..n).map(|_| std::sync::Mutex::new(None)).collect();
+    parallel(n, threads, &|i| {
+        let drawn = spec.sequence(i)?;
+        if let Ok(mut slot) = slots[i].lock() {
+            *slot = Some(drawn);
+        }
+        Ok(())
+    })?;
+    let mut drawn: Vec<(usize, RealSequence)> = Vec::new();
+    let mut not_drawn = Vec::new();
+    for (i, slot) in slots.into_iter().enumerate() {
+        match slot.into_inner().ok().flatten() {
+            Some(Ok(seq)) => drawn.push((i, seq)),
+            Some(Err(no)) => not_drawn.push(no),
+            None => {}
+        }
+    }
+    write_json(
+        &dir.join("manifest.json"),
+        &real_manifest(spec, &drawn, &not_drawn),
+    )?;
+    for (i, _) in &drawn {
+        let d = dir.join(spec.sequence_name(*i));
+        fs::create_dir_all(&d).map_err(io_err(&d))?;
+        write_intrinsics(&d, &spec.intrinsics, spec.sensor.depth_unit_m)?;
+    }
+    let starts: Vec<usize> = drawn
+        .iter()
+        .scan(0, |acc, (_, s)| {
+            let start = *acc;
+            *acc += s.frames();
+            Some(start)
+        })
+        .collect();
+    let total: usize = drawn.iter().map(|(_, s)| s.frames()).sum();
+    parallel(total, threads, &|j| {
+        let s = starts.partition_point(|&st| st <= j) - 1;
+        let (i, seq) = &drawn[s];
+        write_frame(
+            &dir.join(spec.sequence_name(*i)),
+            &spec.frame(*i, seq, j - starts[s])?,
+        )
+    })?;
+    Ok(RealWritten {
+        sequences: drawn.len(),
+        frames: total,
+        not_drawn,
+    })
+}
+
+/// The manifest of a set from real captures.
+fn real_manifest(
+    spec: &RealSpec,
+    drawn: &[(usize, RealSequence)],
+    not_drawn: &[NoPath],
+) -> serde_json::Value {
+    let captures: Vec<serde_json::Value> = spec
+        .captures
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "set": c.set,
+                "name": c.name,
+                "labels": c.convention,
+                "width": c.intrinsics.width,
+                "height": c.intrinsics.height,
+                "points": c.points.len(),
+                "objects": c.objects.iter().map(|o| serde_json::json!({
+                    "name": o.name,
+                    "label": o.label,
+                    "source": o.source,
+                    "points": o.range.len(),
+                    "extent_mm": o.extent_m.map(|e| (e * 1000.0).round()),
+                    "approachable": o.approachable(),
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let sequences: Vec<serde_json::Value> = drawn
+        .iter()
+        .map(|(i, s)| {
+            let c = &spec.captures[s.target.capture];
+            serde_json::json!({
+                "name": spec.sequence_name(*i),
+                "source": format!("{}/{}", c.set, c.name),
+                "object": c.objects[s.target.object].name,
+                "protocol": s.path.protocol,
+                "frames": s.frames(),
+                "near_mm": (s.path.near_m * 1000.0 * 10.0).round() / 10.0,
+                "stop": s.path.stop,
+                "reach_s": s.path.reach_s,
+                "view_angle_deg": (s.path.view_angle_deg * 10.0).round() / 10.0,
+                "max_unseen_share": (s.max_unseen_share * 1000.0).round() / 1000.0,
+                "rejected": s.rejected,
+            })
+        })
+        .collect();
+    let missing: Vec<serde_json::Value> = not_drawn
+        .iter()
+        .map(|m| {
+            let c = &spec.captures[m.target.capture];
+            serde_json::json!({
+                "source": format!("{}/{}", c.set, c.name),
+                "object": c.objects[m.target.object].name,
+                "rejected": m.rejected,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "generator": "exograsp-sim",
+        "version": env!("CARGO_PKG_VERSION"),
+        "kind": "approach_real",
+        "seed": spec.seed,
+        "count": drawn.len(),
+        "intrinsics": spec.intrinsics,
+        "sensor": spec.sensor,
+        "min_visible_px": spec.min_visible_px,
+        "config": {
+            "real": spec.config,
+            "captures": captures,
+            "sequences": sequences,
+            "not_drawn": missing,
+        },
+    })
 }
 
 #[cfg(test)]

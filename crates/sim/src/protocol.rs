@@ -470,7 +470,7 @@ impl HandNoise {
 
 /// Unit vector from a point towards a camera looking at it from `azimuth_rad` (the horizontal
 /// view direction) and `pitch_rad` below horizontal.
-fn towards_camera(azimuth_rad: f64, pitch_rad: f64) -> Vec3 {
+pub(crate) fn towards_camera(azimuth_rad: f64, pitch_rad: f64) -> Vec3 {
     let (sp, cp) = pitch_rad.sin_cos();
     let (sa, ca) = azimuth_rad.sin_cos();
     [-cp * ca, -cp * sa, sp]
@@ -478,7 +478,7 @@ fn towards_camera(azimuth_rad: f64, pitch_rad: f64) -> Vec3 {
 
 /// A vector of length `len` perpendicular to the view direction `forward` (unit), at angle
 /// `angle_rad` in the image plane.
-fn lateral(forward: Vec3, len: f64, angle_rad: f64) -> Vec3 {
+pub(crate) fn lateral(forward: Vec3, len: f64, angle_rad: f64) -> Vec3 {
     let right = normalize(cross(forward, [0.0, 0.0, 1.0]));
     let up = cross(right, forward);
     let (s, c) = angle_rad.sin_cos();
@@ -498,14 +498,14 @@ pub fn contact_clearance_m(o: &crate::scene::PlacedObject) -> f64 {
 }
 
 /// Phase boundaries: consecutive (phase, duration) pairs.
-struct Timeline(Vec<(Phase, f64)>);
+pub(crate) struct Timeline(pub(crate) Vec<(Phase, f64)>);
 
 impl Timeline {
-    fn total_s(&self) -> f64 {
+    pub(crate) fn total_s(&self) -> f64 {
         self.0.iter().map(|p| p.1).sum()
     }
     /// The phase at `t`, its index and the progress τ ∈ [0, 1] within it.
-    fn at(&self, t: f64) -> (usize, Phase, f64) {
+    pub(crate) fn at(&self, t: f64) -> (usize, Phase, f64) {
         let mut start = 0.0;
         for (k, &(phase, d)) in self.0.iter().enumerate() {
             if t < start + d || k + 1 == self.0.len() {
@@ -521,7 +521,7 @@ impl Timeline {
         (0, Phase::Rest, 1.0)
     }
     /// Frames covering the timeline at `fps` (both ends included).
-    fn frames(&self, fps: f64) -> usize {
+    pub(crate) fn frames(&self, fps: f64) -> usize {
         (self.total_s() * fps).floor() as usize + 1
     }
 }
@@ -540,7 +540,7 @@ pub(crate) struct TrajectoryInput<'a> {
     pub azimuth_rad: f64,
 }
 
-fn look(eye: Vec3, gaze: Vec3, roll: f64) -> Result<Pose, SimError> {
+pub(crate) fn look(eye: Vec3, gaze: Vec3, roll: f64) -> Result<Pose, SimError> {
     Pose::look_at(eye, gaze, roll).ok_or_else(|| {
         invalid(
             "pitch",
@@ -571,7 +571,7 @@ pub(crate) fn protocol_trajectory(
 /// Fingers' share of the image for a hand at `distance_m` from an object while reaching, as a
 /// fraction of the closed hand's: the preshape brings them into view from 0.3 m on, to half
 /// of the closed hand's share at 0.12 m.
-fn preshape(distance_m: f64) -> f64 {
+pub(crate) fn preshape(distance_m: f64) -> f64 {
     0.5 * minimum_jerk((0.3 - distance_m) / (0.3 - 0.12))
 }
 

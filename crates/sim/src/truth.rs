@@ -137,6 +137,22 @@ pub struct SequenceTruth {
     /// Fraction of the image height, from the bottom, covered by the fingers.
     #[serde(default)]
     pub hand_occlusion: f64,
+    /// Distance from the camera centre to the nearest point of that object's surface, mm (the
+    /// protocols other than `approach`; for a real capture, to its captured points).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub near_surface_mm: Option<f64>,
+    /// That object's size: length and width on the table (length ≥ width) and height, mm (a
+    /// real capture's object: what the capture saw of it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object_extent_mm: Option<[f64; 3]>,
+    /// Where the scene comes from: absent for the simulator's scenes; a real capture's set and
+    /// frame (`mosd_learn/learn05`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    /// Real captures: the share of the image whose rays pass through space the capture never saw
+    /// before meeting a surface (see `exograsp_sim::real`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unseen_share: Option<f64>,
 }
 
 /// Two objects of the scene in contact ([`crate::layout`]): side by side or stacked.
@@ -214,7 +230,8 @@ fn to_camera_mm(camera_from_world: &Pose, p_world_m: Vec3) -> Vec3 {
     [p[0] * 1000.0, p[1] * 1000.0, p[2] * 1000.0]
 }
 
-fn target_of(objects: &[ObjectTruth], key: impl Fn(Vec3) -> f64) -> Option<TargetTruth> {
+/// The eligible object minimising `key` of its visible centroid (ties: the lower index).
+pub(crate) fn target_of(objects: &[ObjectTruth], key: impl Fn(Vec3) -> f64) -> Option<TargetTruth> {
     objects
         .iter()
         .filter(|o| o.eligible)
@@ -231,25 +248,22 @@ fn target_of(objects: &[ObjectTruth], key: impl Fn(Vec3) -> f64) -> Option<Targe
         })
 }
 
-/// Computes the ground truth of a frame from its ideal render and the measured labels;
-/// `centres_m` are the objects' centres in this frame (world frame, m, one per object of
-/// `scene`: where the scene placed them, or where the hand holds one).
-#[allow(clippy::too_many_arguments)]
-pub fn ground_truth(
-    frame: String,
-    seed: u64,
-    scene: &Scene,
-    centres_m: &[Vec3],
-    world_from_camera: &Pose,
+/// Per object k of `n`: pixels whose ideal surface is k within the sensor's range, the sum of
+/// their true camera-frame points (mm), and the pixels labelled k in the measured labels.
+pub(crate) struct VisibleStats {
+    pub count: Vec<usize>,
+    pub sum: Vec<Vec3>,
+    pub measured: Vec<usize>,
+}
+
+/// [`VisibleStats`] of an ideal render and its measured labels.
+pub(crate) fn visible_stats(
+    n: usize,
     intr: &Intrinsics,
     ideal: &IdealFrame,
     measured_label: &[u16],
     range_m: (f64, f64),
-    depth_unit_m: f64,
-    min_visible_px: usize,
-) -> GroundTruth {
-    let camera_from_world = world_from_camera.inverse();
-    let n = scene.objects.len();
+) -> VisibleStats {
     let mut count = vec![0usize; n];
     let mut sum = vec![[0.0f64; 3]; n];
     let mut measured = vec![0usize; n];
@@ -276,6 +290,37 @@ pub fn ground_truth(
             }
         }
     }
+    VisibleStats {
+        count,
+        sum,
+        measured,
+    }
+}
+
+/// Computes the ground truth of a frame from its ideal render and the measured labels;
+/// `centres_m` are the objects' centres in this frame (world frame, m, one per object of
+/// `scene`: where the scene placed them, or where the hand holds one).
+#[allow(clippy::too_many_arguments)]
+pub fn ground_truth(
+    frame: String,
+    seed: u64,
+    scene: &Scene,
+    centres_m: &[Vec3],
+    world_from_camera: &Pose,
+    intr: &Intrinsics,
+    ideal: &IdealFrame,
+    measured_label: &[u16],
+    range_m: (f64, f64),
+    depth_unit_m: f64,
+    min_visible_px: usize,
+) -> GroundTruth {
+    let camera_from_world = world_from_camera.inverse();
+    let n = scene.objects.len();
+    let VisibleStats {
+        count,
+        sum,
+        measured,
+    } = visible_stats(n, intr, ideal, measured_label, range_m);
     let objects: Vec<ObjectTruth> = scene
         .objects
         .iter()

@@ -240,6 +240,76 @@ pub struct ApproachArgs {
     /// Duration of a rest, s [default: 4..8].
     #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
     rest_s: Option<Range>,
+    #[command(flatten)]
+    real: RealArgs,
+}
+
+/// `sim approach --from-real`: sequences rendered from real captures.
+#[derive(clap::Args)]
+pub struct RealArgs {
+    /// Render the sequences from real captures instead of the simulator's scenes: a directory of
+    /// depth frames (16-bit PNG / .npy, with intrinsics.json or NAME.json, any depth unit; each
+    /// frame's label image found beside it: NAME_label.png, …-mask.png, …) or one depth file.
+    /// Each capture is back-projected once and rendered from the moving wrist camera (a D415,
+    /// --width × --height) for --protocol grasp, withdraw, pass-by or rest, --sequences times
+    /// per object (default: every object the labels or the geometry find). Paths through an
+    /// object or behind a blocked line of sight, and views that look mostly into space the
+    /// capture never saw, are redrawn; the manifest lists what was rejected.
+    #[arg(long, value_name = "DIR|FILE")]
+    from_real: Option<PathBuf>,
+    /// Label convention of the captures: mosd (0 none, 1-9 table, 10·id + part), sim (the
+    /// simulator's), instance (a per-pixel instance PNG, 0 = none), mask (a binary mask: each
+    /// connected piece an object), none (objects found by geometry on the support plane), or
+    /// auto (by the files and values; see `exograsp_sim::real::load`).
+    #[arg(
+        long,
+        value_name = "CONVENTION",
+        default_value = "auto",
+        requires = "from_real"
+    )]
+    labels: String,
+    /// The label image of a single depth file given to --from-real.
+    #[arg(long, value_name = "FILE", requires = "from_real")]
+    label_file: Option<PathBuf>,
+    /// Only the depth files of --from-real whose name matches this glob (e.g.
+    /// '*-opaque-depth-img-mm.png').
+    #[arg(long = "real-frames", value_name = "GLOB", requires = "from_real")]
+    real_frames: Option<String>,
+    /// Intrinsics file for every capture (default: the file beside each).
+    #[arg(long, value_name = "FILE", requires = "from_real")]
+    intrinsics: Option<PathBuf>,
+    /// Metres per depth unit of every capture (default: the intrinsics file's, the PNG's, 1 mm).
+    #[arg(long, value_name = "M", requires = "from_real")]
+    depth_unit: Option<f64>,
+    /// The set's name in the ground truth's `source` (default: the directory's name).
+    #[arg(long, value_name = "NAME", requires = "from_real")]
+    source_name: Option<String>,
+    /// Approach only the object under this pixel of each capture (U,V in the capture's image).
+    #[arg(long, value_name = "U,V", value_parser = parse_pixel, requires = "from_real", conflicts_with = "target_label")]
+    target_pixel: Option<(u32, u32)>,
+    /// Approach only the object with this label in each capture's own label image (an mOSD
+    /// label such as 30, the simulator's 10 + k, an instance value).
+    #[arg(long, value_name = "LABEL", requires = "from_real")]
+    target_label: Option<u16>,
+    /// Camera → nearest point of the object at contact, m [default: 0.08..0.20].
+    #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, requires = "from_real")]
+    stand_off_m: Option<Range>,
+    /// Largest share of a view's rays through space the capture never saw [default: 0.25].
+    #[arg(long, value_name = "F", requires = "from_real")]
+    max_unseen_share: Option<f64>,
+}
+
+/// Parses `U,V`.
+fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected U,V (whole pixel coordinates), got `{s}`"))?;
+    let n = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("expected U,V (whole pixel coordinates), got `{s}`"))
+    };
+    Ok((n(a)?, n(b)?))
 }
 
 /// Parses `--protocol`.
@@ -410,6 +480,9 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
     if a.sequences == 0 {
         anyhow::bail!("--sequences: expected at least 1, got 0");
     }
+    if a.real.from_real.is_some() {
+        return approach_from_real(&a);
+    }
     let pool = pool(c)?;
     let targets: Vec<&'static ObjectSpec> = match &a.object {
         Some(name) => vec![object_by_name(name).context("--object")?],
@@ -431,22 +504,7 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
             a.protocol
         );
     }
-    let d = ProtocolConfig::default();
-    let timing = ProtocolConfig {
-        reach_s: a.reach_s.unwrap_or(d.reach_s),
-        contact_s: a.contact_s.unwrap_or(d.contact_s),
-        contact_distance_m: a.contact_distance_m.unwrap_or(d.contact_distance_m),
-        hold_s: a.hold_s.unwrap_or(d.hold_s),
-        lift_s: a.lift_s.unwrap_or(d.lift_s),
-        lift_m: a.lift_m.unwrap_or(d.lift_m),
-        palm_down_s: a.palm_down_s.unwrap_or(d.palm_down_s),
-        release_s: a.release_s.unwrap_or(d.release_s),
-        withdraw_s: a.withdraw_s.unwrap_or(d.withdraw_s),
-        rest_s: a.rest_s.unwrap_or(d.rest_s),
-        pronation_deg: a.pronation_deg.unwrap_or(d.pronation_deg),
-        hand_occlusion: a.hand_occlusion.unwrap_or(d.hand_occlusion),
-        ..d
-    };
+    let timing = timing(&a, ProtocolConfig::default());
     let approach = ApproachConfig {
         protocol: a.protocol,
         timing,
@@ -481,6 +539,150 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         w.frames,
         c.out.display(),
         start.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The protocol's durations and distances: `d` with the flags given.
+fn timing(a: &ApproachArgs, d: ProtocolConfig) -> ProtocolConfig {
+    ProtocolConfig {
+        reach_s: a.reach_s.unwrap_or(d.reach_s),
+        contact_s: a.contact_s.unwrap_or(d.contact_s),
+        contact_distance_m: a.contact_distance_m.unwrap_or(d.contact_distance_m),
+        hold_s: a.hold_s.unwrap_or(d.hold_s),
+        lift_s: a.lift_s.unwrap_or(d.lift_s),
+        lift_m: a.lift_m.unwrap_or(d.lift_m),
+        palm_down_s: a.palm_down_s.unwrap_or(d.palm_down_s),
+        release_s: a.release_s.unwrap_or(d.release_s),
+        withdraw_s: a.withdraw_s.unwrap_or(d.withdraw_s),
+        rest_s: a.rest_s.unwrap_or(d.rest_s),
+        pronation_deg: a.pronation_deg.unwrap_or(d.pronation_deg),
+        hand_occlusion: a.hand_occlusion.unwrap_or(d.hand_occlusion),
+        ..d
+    }
+}
+
+/// `sim approach --from-real`: the flags that only the simulator's scenes take are refused.
+fn refuse_scene_flags(a: &ApproachArgs) -> anyhow::Result<()> {
+    let c = &a.common;
+    let given = [
+        ("--objects", c.objects.is_some()),
+        ("--object-set", c.set != "all"),
+        ("--wall", c.wall),
+        ("--object", a.object.is_some()),
+        ("--frames", a.frames.is_some()),
+        ("--distractors", a.distractors != (0, 0)),
+        ("--approached-not-nearest", a.approached_not_nearest),
+        ("--contact-distance-m", a.contact_distance_m.is_some()),
+    ];
+    if let Some((flag, _)) = given.iter().find(|(_, g)| *g) {
+        anyhow::bail!(
+            "{flag}: applies to the simulator's scenes, not to --from-real (a real capture's \
+             objects are what it shows; the stand-off at contact is --stand-off-m)"
+        );
+    }
+    Ok(())
+}
+
+/// `sim approach --from-real DIR`.
+fn approach_from_real(a: &ApproachArgs) -> anyhow::Result<ExitCode> {
+    use exograsp_sim::real::{capture::Capture, load_captures, path::RealConfig, LoadOptions};
+    use exograsp_sim::real::{RealSpec, Target};
+    let c = &a.common;
+    let r = &a.real;
+    refuse_scene_flags(a)?;
+    let dir = r.from_real.as_deref().context("--from-real")?;
+    let convention = match r.labels.as_str() {
+        "auto" => None,
+        other => Some(other.parse().context("--labels")?),
+    };
+    let options = LoadOptions {
+        convention,
+        frames: r.real_frames.clone(),
+        labels: r.label_file.clone(),
+        intrinsics: r.intrinsics.clone(),
+        depth_unit_m: r.depth_unit,
+        set: r.source_name.clone(),
+    };
+    let inputs =
+        load_captures(dir, &options).with_context(|| format!("--from-real {}", dir.display()))?;
+    let mut config = RealConfig::default();
+    config.approach.protocol = a.protocol;
+    config.approach.fps = a.fps;
+    config.approach.grasp_range_mm = a.grasp_range_mm;
+    config.approach.timing = timing(a, config.approach.timing);
+    if let Some(s) = r.stand_off_m {
+        config.stand_off_m = s;
+    }
+    if let Some(u) = r.max_unseen_share {
+        config.max_unseen_share = u;
+    }
+    config.validate().map_err(approach_error)?;
+    let captures = inputs
+        .iter()
+        .enumerate()
+        .map(|(i, input)| {
+            Capture::build(input, exograsp_sim::frame_seed(c.seed, 21, i as u64))
+                .with_context(|| format!("capture {}/{}", input.set, input.name))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let targets = if r.target_pixel.is_some() || r.target_label.is_some() {
+        let mut t = Vec::new();
+        for (ci, cap) in captures.iter().enumerate() {
+            let k = cap
+                .object_at(r.target_pixel, r.target_label)
+                .map_err(|e| anyhow::anyhow!("--target-pixel/--target-label: {e}"))?;
+            t.extend(std::iter::repeat_n(
+                Target {
+                    capture: ci,
+                    object: k,
+                },
+                a.sequences,
+            ));
+        }
+        t
+    } else {
+        RealSpec::every_object(&captures, a.sequences)
+    };
+    anyhow::ensure!(
+        !targets.is_empty(),
+        "--from-real {}: no object to approach in {} capture(s) (objects need at least {} points)",
+        dir.display(),
+        captures.len(),
+        exograsp_sim::real::capture::MIN_TARGET_POINTS
+    );
+    let spec = RealSpec {
+        captures,
+        config,
+        sensor: sensor(c)?,
+        intrinsics: d415_intrinsics(c.width, c.height).context("--width/--height")?,
+        min_visible_px: min_visible_px(c),
+        seed: c.seed,
+        targets,
+        fingers: Default::default(),
+    };
+    let threads = threads(c)?;
+    output::prepare_output_dir(&c.out, c.force)?;
+    let start = Instant::now();
+    let w = output::write_real(&c.out, &spec, threads).map_err(approach_error)?;
+    eprintln!(
+        "exograsp sim approach --from-real: wrote {} {} sequences from {} captures, {} frames to \
+         {} in {:.2} s{}",
+        w.sequences,
+        a.protocol,
+        spec.captures.len(),
+        w.frames,
+        c.out.display(),
+        start.elapsed().as_secs_f64(),
+        if w.not_drawn.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; no acceptable path for {} of {} targets (manifest.json: not_drawn)",
+                w.not_drawn.len(),
+                spec.targets.len()
+            )
+        }
     );
     Ok(ExitCode::SUCCESS)
 }

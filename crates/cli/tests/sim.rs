@@ -524,3 +524,142 @@ fn bad_protocol_options_name_the_flag() {
         "nothing written on bad input"
     );
 }
+
+/// `sim approach --from-real` on one committed real capture (UOIS image_0007, unlabelled: its
+/// objects found by geometry), small and short for the test.
+fn from_real(out: &Path, protocol: &str, extra: &[&str]) -> Output {
+    let capture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/uois_lab_tabletop/image_0007_depth.png");
+    let mut args = vec![
+        "sim",
+        "approach",
+        "--from-real",
+        capture.to_str().unwrap(),
+        "--protocol",
+        protocol,
+        "--per-capture",
+        "1",
+        "--seed",
+        "3",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--min-visible-px",
+        "60",
+        "--reach-s",
+        "2.5",
+        "--hold-s",
+        "1",
+        "--palm-down-s",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    exograsp(&args)
+}
+
+#[test]
+fn sequences_from_a_real_capture_carry_the_simulators_truth_and_are_reproducible() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    cli::ok(&from_real(&a, "grasp", &[]));
+    cli::ok(&from_real(&b, "grasp", &[]));
+    assert_eq!(tree(&a), tree(&b), "same seed, same files");
+    let m = read_json(&a.join("manifest.json"));
+    assert_eq!(m["kind"], "approach_real");
+    let seqs = m["config"]["sequences"].as_array().unwrap();
+    assert_eq!(seqs.len(), 1, "{m}");
+    let name = seqs[0]["name"].as_str().unwrap();
+    let frames = seqs[0]["frames"].as_u64().unwrap() as usize;
+    let dir = a.join(name);
+    assert!(dir.join("intrinsics.json").is_file());
+    let mut phases = std::collections::BTreeSet::new();
+    for f in 0..frames {
+        let gt = read_json(&dir.join(format!("frame_{f:04}_gt.json")));
+        let s = &gt["sequence"];
+        assert_eq!(s["protocol"], "grasp");
+        assert_eq!(s["source"], "uois_lab_tabletop/image_0007");
+        assert!(s["near_surface_mm"].as_f64().unwrap() > 0.0);
+        assert_eq!(s["object_extent_mm"].as_array().unwrap().len(), 3);
+        phases.insert(s["phase"].as_str().unwrap().to_string());
+        assert!(dir.join(format!("frame_{f:04}_depth.png")).is_file());
+    }
+    for p in [
+        "approach",
+        "contact",
+        "hold",
+        "lift_pronate",
+        "palm_down",
+        "release",
+    ] {
+        assert!(phases.contains(p), "{phases:?}");
+    }
+    // eval grasp scores it, by source set and size band.
+    let report = cli::ok_json(&exograsp(&[
+        "eval",
+        "grasp",
+        a.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--format",
+        "json",
+    ]));
+    assert_eq!(report["total"]["grasp_sequences"], 1);
+    assert!(
+        report["by_source"]["uois_lab_tabletop"]["sequences"] == 1,
+        "{report}"
+    );
+    assert_eq!(report["by_size"].as_object().unwrap().len(), 1, "{report}");
+    let o = &report["sequences"][0];
+    assert_eq!(o["source"], "uois_lab_tabletop/image_0007");
+    assert!(o["size_band"].is_string());
+}
+
+#[test]
+fn from_real_refuses_what_it_cannot_do_and_names_the_flag() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("o");
+    let e = cli::fails(&from_real(&out, "grasp", &["--objects", "banana"]));
+    assert!(e.contains("--objects") && e.contains("--from-real"), "{e}");
+    let e = cli::fails(&from_real(&out, "approach", &[]));
+    assert!(e.contains("protocol") && e.contains("grasp"), "{e}");
+    let e = cli::fails(&from_real(&out, "grasp", &["--labels", "crayon"]));
+    assert!(e.contains("--labels") && e.contains("mosd"), "{e}");
+    let e = cli::fails(&exograsp(&[
+        "sim",
+        "approach",
+        "--from-real",
+        tmp.path().join("missing").to_str().unwrap(),
+        "--protocol",
+        "grasp",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("missing") && e.contains("no such file"), "{e}");
+    // The capture's top-left corner is the room behind the table, not an object.
+    let e = cli::fails(&exograsp(&[
+        "sim",
+        "approach",
+        "--from-real",
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures/uois_lab_tabletop/image_0007_depth.png")
+            .to_str()
+            .unwrap(),
+        "--protocol",
+        "grasp",
+        "--target-pixel",
+        "0,0",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("--target-pixel") && e.contains("not an object"),
+        "{e}"
+    );
+    assert!(
+        !out.join("manifest.json").exists(),
+        "nothing written on bad input"
+    );
+}

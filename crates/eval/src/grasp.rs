@@ -88,6 +88,52 @@ pub struct SequenceOutcome {
     pub contact_distance_mm: Option<f64>,
     /// Supervisor faults during the run.
     pub faults: Vec<String>,
+    /// The scene's source set: `sim`, or a real capture's set (`mosd_learn`).
+    pub source_set: String,
+    /// A real capture's set and frame (`mosd_learn/learn05`).
+    pub source: Option<String>,
+    /// The approached (pass-by, rest: nearest) object's size: length, width, height, mm.
+    pub extent_mm: Option<[f64; 3]>,
+    /// Its size band ([`size_band`]).
+    pub size_band: Option<String>,
+    /// True camera → nearest surface of the approached object at the first lock, mm.
+    pub lock_near_mm: Option<f64>,
+    /// At the first close, mm.
+    pub close_near_mm: Option<f64>,
+    /// At contact, mm.
+    pub contact_near_mm: Option<f64>,
+}
+
+/// The size bands, by the object's largest extent, in order; an object lower than
+/// [`FLAT_HEIGHT_MM`] is `flat` whatever its length.
+pub const SIZE_BANDS: [&str; 6] = [
+    "flat (< 4 cm high)",
+    "< 8 cm",
+    "8-15 cm",
+    "15-22 cm",
+    "22-30 cm",
+    ">= 30 cm",
+];
+
+/// An object lower than this is flat, mm.
+pub const FLAT_HEIGHT_MM: f64 = 40.0;
+
+/// The size band of an object of extent `[length, width, height]` (mm).
+pub fn size_band(extent_mm: [f64; 3]) -> &'static str {
+    let largest = extent_mm.iter().copied().fold(0.0, f64::max);
+    if extent_mm[2] < FLAT_HEIGHT_MM {
+        SIZE_BANDS[0]
+    } else if largest < 80.0 {
+        SIZE_BANDS[1]
+    } else if largest < 150.0 {
+        SIZE_BANDS[2]
+    } else if largest < 220.0 {
+        SIZE_BANDS[3]
+    } else if largest < 300.0 {
+        SIZE_BANDS[4]
+    } else {
+        SIZE_BANDS[5]
+    }
 }
 
 /// Counts of a group of sequences.
@@ -142,6 +188,10 @@ pub struct GraspReport {
     pub by_category: BTreeMap<String, GroupCounts>,
     /// By the number of distractors.
     pub by_distractors: BTreeMap<usize, GroupCounts>,
+    /// By source set (`sim`, or a real capture set).
+    pub by_source: BTreeMap<String, GroupCounts>,
+    /// By the object's size band (sequences whose truth gives its extent).
+    pub by_size: BTreeMap<String, GroupCounts>,
 }
 
 impl GraspReport {
@@ -165,6 +215,10 @@ impl GraspReport {
                 r.by_category.entry(name).or_default().add(o);
             }
             r.by_distractors.entry(o.distractors).or_default().add(o);
+            r.by_source.entry(o.source_set.clone()).or_default().add(o);
+            if let Some(b) = &o.size_band {
+                r.by_size.entry(b.clone()).or_default().add(o);
+            }
         }
         r.sequences = sequences;
         r
@@ -330,6 +384,12 @@ fn score(
             .and_then(|g| g.sequence.as_ref())
             .map(|s| s.camera_to_object_mm)
     };
+    let near_at = |t: f64| {
+        frame_at(t)
+            .and_then(truth_of)
+            .and_then(|g| g.sequence.as_ref())
+            .and_then(|s| s.near_surface_mm)
+    };
     // The true object nearest a frame's target centroid, within the gate.
     let object_at = |f: &Value| -> Option<usize> {
         let c = centroid_of(f)?;
@@ -446,6 +506,20 @@ fn score(
         dropped,
         grasped,
         unwanted_closes,
+        source_set: seq0
+            .and_then(|s| s.source.as_deref())
+            .map_or("sim", |s| s.split('/').next().unwrap_or(s))
+            .to_string(),
+        source: seq0.and_then(|s| s.source.clone()),
+        extent_mm: seq0.and_then(|s| s.object_extent_mm),
+        size_band: seq0
+            .and_then(|s| s.object_extent_mm)
+            .map(|e| size_band(e).to_string()),
+        lock_near_mm: first_lock.and_then(|t| near_at(t.time_s)),
+        close_near_mm: first_close.and_then(|t| near_at(t.time_s)),
+        contact_near_mm: holding
+            .and_then(|h| after.get(h))
+            .and_then(|t| near_at(t.time_s)),
         lock_distance_mm: first_lock.and_then(|t| distance_at(t.time_s)),
         close_distance_mm: first_close.and_then(|t| distance_at(t.time_s)),
         contact_distance_mm: holding
@@ -519,9 +593,70 @@ fn mm(x: Option<f64>) -> String {
     x.map_or_else(|| "-".into(), |v| format!("{v:.0}"))
 }
 
+/// Median and range of some values, `median [min–max]` (`-` when there are none).
+fn spread(mut v: Vec<f64>) -> String {
+    if v.is_empty() {
+        return "-".into();
+    }
+    v.sort_by(f64::total_cmp);
+    format!("{:.0} [{:.0}-{:.0}]", v[v.len() / 2], v[0], v[v.len() - 1])
+}
+
 impl GraspReport {
+    /// A group table with the near-surface distances (median [min–max], mm) of the grasp
+    /// sequences at the first lock, close and contact; rows in [`SIZE_BANDS`] order for the size
+    /// bands, else by name.
+    fn near_table(
+        &self,
+        s: &mut String,
+        title: &str,
+        key: impl Fn(&SequenceOutcome) -> Option<String>,
+    ) {
+        let mut rows: BTreeMap<String, (GroupCounts, [Vec<f64>; 3])> = BTreeMap::new();
+        for o in &self.sequences {
+            let Some(k) = key(o) else { continue };
+            let row = rows.entry(k).or_default();
+            row.0.add(o);
+            if o.protocol == Protocol::Grasp {
+                for (v, x) in
+                    row.1
+                        .iter_mut()
+                        .zip([o.lock_near_mm, o.close_near_mm, o.contact_near_mm])
+                {
+                    v.extend(x);
+                }
+            }
+        }
+        let order = |k: &str| {
+            SIZE_BANDS
+                .iter()
+                .position(|b| *b == k)
+                .unwrap_or(SIZE_BANDS.len())
+        };
+        let mut keys: Vec<&String> = rows.keys().collect();
+        keys.sort_by(|a, b| order(a).cmp(&order(b)).then(a.cmp(b)));
+        s.push_str(&format!(
+            "\n{title:<18} {:>5}  {:>22}  {:>8}  near surface at lock / close / contact, mm\n",
+            "seq.", "grasped + held", "unwanted"
+        ));
+        for k in keys {
+            let (g, near) = &rows[k];
+            s.push_str(&format!(
+                "{k:<18} {:>5}  {:>22}  {:>8}  {} / {} / {}\n",
+                g.sequences,
+                rate(g.grasped, g.grasp_sequences),
+                g.unwanted_closes,
+                spread(near[0].clone()),
+                spread(near[1].clone()),
+                spread(near[2].clone()),
+            ));
+        }
+    }
+
     /// The readable report: grasps held to the release and unwanted closes, by protocol,
-    /// object, seen/unseen and distractor count, then every sequence that failed.
+    /// object, seen/unseen and distractor count, by source set and size band (with the true
+    /// near-surface distances at lock, close and contact, where the truth has them), then every
+    /// sequence that failed.
     pub fn table(&self) -> String {
         let mut s = String::new();
         let t = &self.total;
@@ -572,11 +707,24 @@ impl GraspReport {
                 .map(|(k, g)| (k.clone(), g))
                 .collect(),
         );
-        group(
-            &mut s,
-            "object",
-            self.by_object.iter().map(|(k, g)| (k.clone(), g)).collect(),
-        );
+        if self.by_object.len() <= 40 {
+            group(
+                &mut s,
+                "object",
+                self.by_object.iter().map(|(k, g)| (k.clone(), g)).collect(),
+            );
+        } else {
+            s.push_str(&format!(
+                "\n{} approached objects (per object: --format json, by_object)\n",
+                self.by_object.len()
+            ));
+        }
+        if self.by_source.len() > 1 || self.by_source.keys().any(|k| k != "sim") {
+            self.near_table(&mut s, "source set", |o| Some(o.source_set.clone()));
+        }
+        if !self.by_size.is_empty() {
+            self.near_table(&mut s, "size band", |o| o.size_band.clone());
+        }
         let failed: Vec<&SequenceOutcome> = self
             .sequences
             .iter()
@@ -611,8 +759,18 @@ impl GraspReport {
                         if o.unwanted_closes == 1 { "" } else { "s" }
                     )
                 };
+                let near = if o.lock_near_mm.is_some() || o.close_near_mm.is_some() {
+                    format!(
+                        " (surface {} / {} / {})",
+                        mm(o.lock_near_mm),
+                        mm(o.close_near_mm),
+                        mm(o.contact_near_mm)
+                    )
+                } else {
+                    String::new()
+                };
                 s.push_str(&format!(
-                    "  {} ({}): {what}; {} locks, {} cancels, {} closes; {} / {} / {}{}\n",
+                    "  {} ({}): {what}; {} locks, {} cancels, {} closes; {} / {} / {}{near}{}\n",
                     o.sequence,
                     o.protocol,
                     o.locks,
@@ -630,5 +788,22 @@ impl GraspReport {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn size_bands_by_the_largest_extent_and_flat_objects_apart() {
+        assert_eq!(size_band([60.0, 50.0, 70.0]), "< 8 cm");
+        assert_eq!(size_band([120.0, 80.0, 100.0]), "8-15 cm");
+        assert_eq!(size_band([150.0, 80.0, 100.0]), "15-22 cm");
+        assert_eq!(size_band([260.0, 180.0, 60.0]), "22-30 cm");
+        assert_eq!(size_band([100.0, 80.0, 310.0]), ">= 30 cm");
+        // A book lying down: flat whatever its length.
+        assert_eq!(size_band([240.0, 170.0, 30.0]), "flat (< 4 cm high)");
+        assert!(SIZE_BANDS.iter().all(|b| !b.is_empty()));
     }
 }

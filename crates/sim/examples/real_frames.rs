@@ -50,6 +50,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (mut draw, mut ideal, mut sensor, mut whole, mut encode) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    if let Ok(dir) = std::env::var("DUMP_LABELS") {
+        // DUMP_LABELS=DIR: each capture's labels (the simulator's convention) as a 16-bit PNG.
+        for c in &spec.captures {
+            let path = std::path::Path::new(&dir).join(format!("{}_labels.png", c.name));
+            let (w, h) = (c.intrinsics.width, c.intrinsics.height);
+            exograsp_io::write_label_png(path, w, h, &c.labels)?;
+        }
+        return Ok(());
+    }
     if let (Ok(which), Some(out)) = (std::env::var("DUMP_IDEAL"), args.get(4)) {
         // DUMP_IDEAL=SEQ:FRAME: the ideal depth (before the sensor model) of one frame, as a
         // 16-bit PNG in mm, for looking at.

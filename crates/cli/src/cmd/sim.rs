@@ -291,6 +291,10 @@ pub struct RealArgs {
     /// label such as 30, the simulator's 10 + k, an instance value).
     #[arg(long, value_name = "LABEL", requires = "from_real")]
     target_label: Option<u16>,
+    /// At most N sequences per capture (its objects taken in turn from one drawn with --seed),
+    /// instead of --sequences per object.
+    #[arg(long, value_name = "N", requires = "from_real", conflicts_with_all = ["target_pixel", "target_label"])]
+    per_capture: Option<usize>,
     /// Camera → nearest point of the object at contact, m [default: 0.08..0.20].
     #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, requires = "from_real")]
     stand_off_m: Option<Range>,
@@ -641,6 +645,9 @@ fn approach_from_real(a: &ApproachArgs) -> anyhow::Result<ExitCode> {
             ));
         }
         t
+    } else if let Some(n) = r.per_capture {
+        anyhow::ensure!(n >= 1, "--per-capture: expected at least 1, got 0");
+        RealSpec::per_capture(&captures, n, c.seed)
     } else {
         RealSpec::every_object(&captures, a.sequences)
     };

@@ -86,6 +86,9 @@ pub struct Points {
     pub tiles: Vec<Tile>,
 }
 
+/// The coarse points take every this many pixels each way.
+pub const COARSE_STEP: usize = 2;
+
 /// Side of a tile of points, capture pixels.
 pub const TILE_PX: usize = 16;
 
@@ -141,6 +144,9 @@ pub struct RealObject {
     pub footprint: Vec<[f64; 2]>,
     /// Height of the prism's top, m.
     pub top_m: f64,
+    /// Height of the prism's bottom, m: 0 (the table), or the lowest captured point of an object
+    /// that stands on another ([`stacked_bottoms`]).
+    pub bottom_m: f64,
 }
 
 impl RealObject {
@@ -153,8 +159,8 @@ impl RealObject {
     pub fn prism_distance_m(&self, q: Vec3) -> f64 {
         let dz = if q[2] > self.top_m {
             q[2] - self.top_m
-        } else if q[2] < 0.0 {
-            -q[2]
+        } else if q[2] < self.bottom_m {
+            self.bottom_m - q[2]
         } else {
             0.0
         };
@@ -180,7 +186,7 @@ impl RealObject {
             }
             t0 <= t1
         };
-        if !clip(a[2] - self.top_m, d[2]) || !clip(-a[2], -d[2]) {
+        if !clip(a[2] - self.top_m, d[2]) || !clip(self.bottom_m - a[2], -d[2]) {
             return false;
         }
         let n = self.footprint.len();
@@ -218,6 +224,9 @@ pub struct Capture {
     pub labels: Vec<u16>,
     /// Every point with depth.
     pub points: Points,
+    /// Every [`COARSE_STEP`]-th pixel's point each way, with cells as large: what a view rendered
+    /// at a quarter of the resolution needs (the view test).
+    pub coarse: Points,
     /// Its objects, index k = label − 10.
     pub objects: Vec<RealObject>,
     /// The background points (neither table nor object), for the hand's clearance.
@@ -309,7 +318,20 @@ impl Capture {
             &mut rng,
         )?;
         let world_from_capture = world_frame(seg.plane)?;
-        let points = back_project(&input.depth, &input.intrinsics, &seg, &world_from_capture);
+        let points = back_project(
+            &input.depth,
+            &input.intrinsics,
+            &seg,
+            &world_from_capture,
+            1,
+        );
+        let coarse = back_project(
+            &input.depth,
+            &input.intrinsics,
+            &seg,
+            &world_from_capture,
+            COARSE_STEP,
+        );
         let objects = objects(&points, &seg, &world_from_capture);
         let depth_m = input
             .depth
@@ -327,6 +349,7 @@ impl Capture {
             labels: seg.labels,
             background: PointGrid::of(&points, LABEL_BACKGROUND),
             points,
+            coarse,
             objects,
         })
     }
@@ -444,15 +467,22 @@ fn frame_from(n: Vec3, d: f64, ex: Vec3) -> Result<Pose, SimError> {
 }
 
 /// Every pixel with depth as a point (world), with footprint radius and normal, sorted by label.
-fn back_project(depth: &DepthImage, intr: &Intrinsics, seg: &Segmented, pose: &Pose) -> Points {
+fn back_project(
+    depth: &DepthImage,
+    intr: &Intrinsics,
+    seg: &Segmented,
+    pose: &Pose,
+    step: usize,
+) -> Points {
     let w = depth.width as usize;
     let n = depth.data.len();
-    let f = intr.fx.min(intr.fy);
+    // The pixel spacing of the grid taken (every `step`-th pixel each way).
+    let f = intr.fx.min(intr.fy) / step as f64;
     let at = |i: usize| pixel_point(depth, intr, i);
-    // Whether pixel i and its neighbour i + step (same row for step 1) are one surface.
-    let linked = |i: usize, step: usize| -> bool {
-        let j = i + step;
-        if j >= n || (step == 1 && j % w == 0) {
+    // Whether pixel i and its neighbour i + s (the same row when s < w) are one surface.
+    let linked = |i: usize, s: usize| -> bool {
+        let j = i + s;
+        if j >= n || (s < w && j / w != i / w) {
             return false;
         }
         match (at(i), at(j)) {
@@ -460,10 +490,13 @@ fn back_project(depth: &DepthImage, intr: &Intrinsics, seg: &Segmented, pose: &P
             _ => false,
         }
     };
-    let mut order: Vec<usize> = (0..n).filter(|&i| seg.labels[i] != LABEL_NONE).collect();
+    let mut order: Vec<usize> = (0..n)
+        .filter(|&i| seg.labels[i] != LABEL_NONE && (i % w) % step == 0 && (i / w) % step == 0)
+        .collect();
+    let tile = TILE_PX * step;
     let tile_key = |i: usize| {
         let (u, v) = (i % w, i / w);
-        (seg.labels[i], v / TILE_PX, u / TILE_PX, v, u)
+        (seg.labels[i], v / tile, u / tile, v, u)
     };
     order.sort_by_key(|&i| tile_key(i));
     let mut pts = Points::default();
@@ -471,8 +504,8 @@ fn back_project(depth: &DepthImage, intr: &Intrinsics, seg: &Segmented, pose: &P
     for i in order {
         let Some(p) = at(i) else { continue };
         let frontal = p[2] / f;
-        let du = tangent(i, 1, p, frontal, [1.0, 0.0, 0.0], &at, &linked);
-        let dv = tangent(i, w, p, frontal, [0.0, 1.0, 0.0], &at, &linked);
+        let du = tangent(i, step, p, frontal, [1.0, 0.0, 0.0], &at, &linked);
+        let dv = tangent(i, step * w, p, frontal, [0.0, 1.0, 0.0], &at, &linked);
         let mut nrm = cross(du, dv);
         if norm(nrm) < 1e-12 {
             nrm = scale(p, -1.0);
@@ -578,7 +611,7 @@ fn duals(du: Vec3, dv: Vec3, half: f64) -> (Vec3, Vec3) {
 /// The objects: points, centroid, visible extent, occupancy prism.
 fn objects(points: &Points, seg: &Segmented, pose: &Pose) -> Vec<RealObject> {
     let eye = pose.translation_m;
-    (0..seg.names.len())
+    let objects = (0..seg.names.len())
         .map(|k| {
             let label = LABEL_OBJECT0 + k as u16;
             let start = points.label.partition_point(|&l| l < label);
@@ -596,9 +629,51 @@ fn objects(points: &Points, seg: &Segmented, pose: &Pose) -> Vec<RealObject> {
                 extent_m,
                 footprint,
                 top_m,
+                bottom_m: pts
+                    .iter()
+                    .map(|p| p[2])
+                    .fold(f64::INFINITY, f64::min)
+                    .max(0.0),
             }
         })
-        .collect()
+        .collect::<Vec<_>>();
+    stacked_bottoms(objects)
+}
+
+/// The objects' prism bottoms: an object whose lowest captured point is more than
+/// [`STACK_MIN_HEIGHT_M`] above the table and within [`STACK_GAP_M`] of the top of another object
+/// under it (their footprints overlap) stands on that object, and its prism starts at its lowest
+/// point; every other object's prism reaches down to the table (its hidden lower part).
+fn stacked_bottoms(mut objects: Vec<RealObject>) -> Vec<RealObject> {
+    let lows: Vec<f64> = objects.iter().map(|o| o.bottom_m).collect();
+    for k in 0..objects.len() {
+        let low = lows[k];
+        let on_another = low > STACK_MIN_HEIGHT_M
+            && objects.iter().enumerate().any(|(j, o)| {
+                j != k
+                    && o.top_m <= low + STACK_GAP_M
+                    && o.top_m >= low - STACK_GAP_M
+                    && overlap(&o.footprint, &objects[k].footprint)
+            });
+        objects[k].bottom_m = if on_another { low } else { 0.0 };
+    }
+    objects
+}
+
+/// An object's lowest point this high above the table may mean it stands on another, m.
+pub const STACK_MIN_HEIGHT_M: f64 = 0.03;
+/// … when another object's top is within this of it, m.
+pub const STACK_GAP_M: f64 = 0.03;
+
+/// Whether two convex footprints overlap: a vertex of one lies inside the other (two edges
+/// crossing with no vertex inside either, a cross of thin footprints, is not an object standing
+/// on another).
+fn overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
+    if a.len() < 3 || b.len() < 3 {
+        return false;
+    }
+    a.iter().any(|&p| polygon_distance(b, p) == 0.0)
+        || b.iter().any(|&p| polygon_distance(a, p) == 0.0)
 }
 
 /// Footprint hull (extended behind the visible part), top, visible extent and centroid of an
@@ -731,6 +806,13 @@ pub(crate) mod tests {
 
     /// A camera 0.6 m above a table, pitched 45° down, a 10 × 10 × 10 cm box 0.6 m ahead.
     pub(crate) fn synthetic_capture() -> CaptureInput {
+        synthetic_boxes(&[([0.6, 0.0], 0.05, 0.05)])
+    }
+
+    /// The camera of [`synthetic_capture`] over boxes `(centre xy, half side, half height)`
+    /// (world frame: the camera at (0, 0, 0.6) looking along x), labelled 10 + k, named `box`,
+    /// `box1`, ….
+    pub(crate) fn synthetic_boxes(boxes: &[([f64; 2], f64, f64)]) -> CaptureInput {
         use crate::geometry::{InfinitePlane, Shape, Solid};
         let intr = Intrinsics {
             width: 160,
@@ -741,16 +823,20 @@ pub(crate) mod tests {
             cy: 59.5,
         };
         let pose = Pose::look_at([0.0, 0.0, 0.6], [0.6, 0.0, 0.0], 0.0).unwrap();
-        let solids = [Solid {
-            shape: Shape::Cuboid {
-                half_extents_m: [0.05, 0.05, 0.05],
-            },
-            pose: Pose {
-                rotation: Rot3::IDENTITY,
-                translation_m: [0.6, 0.0, 0.05],
-            },
-            label: LABEL_OBJECT0,
-        }];
+        let solids: Vec<Solid> = boxes
+            .iter()
+            .enumerate()
+            .map(|(k, &(c, half, half_h))| Solid {
+                shape: Shape::Cuboid {
+                    half_extents_m: [half, half, half_h],
+                },
+                pose: Pose {
+                    rotation: Rot3::IDENTITY,
+                    translation_m: [c[0], c[1], half_h],
+                },
+                label: LABEL_OBJECT0 + k as u16,
+            })
+            .collect();
         let table = InfinitePlane {
             normal: [0.0, 0.0, 1.0],
             offset_m: 0.0,
@@ -760,7 +846,7 @@ pub(crate) mod tests {
         let data: Vec<u16> = f
             .depth_m
             .iter()
-            .map(|&z| (z * 1000.0).round() as u16)
+            .map(|&z| (z * 1000.0).round().min(65535.0) as u16)
             .collect();
         CaptureInput {
             set: "synthetic".into(),
@@ -769,7 +855,15 @@ pub(crate) mod tests {
             intrinsics: intr,
             convention: Convention::Sim,
             labels: Some(f.label),
-            sim_names: vec!["box".into()],
+            sim_names: (0..boxes.len())
+                .map(|k| {
+                    if k == 0 {
+                        "box".into()
+                    } else {
+                        format!("box{k}")
+                    }
+                })
+                .collect(),
         }
     }
 
@@ -820,6 +914,44 @@ pub(crate) mod tests {
         let (a, b) = duals(du, dv, 0.5);
         let x = add(scale(du, 0.3), scale(dv, -0.2));
         assert!((dot(a, x) - 0.6).abs() < 1e-9 && (dot(b, x) + 0.4).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_object_standing_on_another_has_its_prism_start_on_it() {
+        let square = |c: [f64; 2], h: f64| {
+            vec![
+                [c[0] - h, c[1] - h],
+                [c[0] + h, c[1] - h],
+                [c[0] + h, c[1] + h],
+                [c[0] - h, c[1] + h],
+            ]
+        };
+        let object = |footprint: Vec<[f64; 2]>, low: f64, top: f64| RealObject {
+            name: String::new(),
+            label: LABEL_OBJECT0,
+            source: "label",
+            key: None,
+            range: 0..0,
+            centroid_m: [0.0; 3],
+            centre_m: [0.0; 3],
+            extent_m: [0.0; 3],
+            footprint,
+            top_m: top,
+            bottom_m: low,
+        };
+        let objects = stacked_bottoms(vec![
+            object(square([0.5, 0.0], 0.1), 0.0, 0.1),
+            // On the first: its lowest point at the first's top.
+            object(square([0.5, 0.02], 0.05), 0.11, 0.2),
+            // Seen only from above, beside the others: its hidden sides reach the table.
+            object(square([0.9, 0.0], 0.05), 0.06, 0.08),
+        ]);
+        assert_eq!(objects[0].bottom_m, 0.0);
+        assert_eq!(objects[1].bottom_m, 0.11);
+        assert_eq!(objects[2].bottom_m, 0.0);
+        // The lower one's line of sight passes under the upper one's prism.
+        assert!(!objects[1].blocks([0.2, 0.0, 0.05], [0.5, 0.0, 0.05]));
+        assert!(objects[1].blocks([0.2, 0.0, 0.15], [0.5, 0.0, 0.15]));
     }
 
     #[test]

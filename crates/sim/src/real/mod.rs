@@ -16,7 +16,8 @@
 //!
 //! **Accepting a path.** A path is drawn from the sequence's seeded stream (up to
 //! [`PATH_ATTEMPTS`] times) until it passes the geometric checks of [`path::check_path`] and the
-//! view test: rendered at a quarter of the output resolution, every [`VIEW_CHECK_EVERY`]th frame
+//! view test: rendered at a quarter of the output resolution (from the capture's coarse points),
+//! every [`VIEW_CHECK_EVERY`]th frame
 //! (and the last), no view may have more than `max_unseen_share` (default 25 %) of its rays through
 //! space the capture never saw ([`splat::unseen_share`]). Frames are then rendered at full
 //! resolution; the truth records each frame's own unseen share.
@@ -59,10 +60,11 @@ pub use segment::Convention;
 /// Draws made at most for one acceptable path.
 pub const PATH_ATTEMPTS: usize = 60;
 /// The view test renders every this many frames (and the last).
-pub const VIEW_CHECK_EVERY: usize = 3;
+pub const VIEW_CHECK_EVERY: usize = 4;
 
 const STREAM_REAL_SEQUENCE: u64 = 11;
 const STREAM_REAL_FRAME: u64 = 12;
+const STREAM_REAL_TARGETS: u64 = 13;
 
 /// One sequence to draw: a capture and the object it is drawn around.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -160,8 +162,8 @@ pub struct NoPath {
 }
 
 impl RealSpec {
-    /// The targets `sequences` times each approachable object of every capture (in capture
-    /// order), or of the objects `only` names per capture.
+    /// The targets: `sequences` times each approachable object of every capture, in capture
+    /// order.
     pub fn every_object(captures: &[Capture], sequences: usize) -> Vec<Target> {
         let mut out = Vec::new();
         for (c, cap) in captures.iter().enumerate() {
@@ -176,6 +178,26 @@ impl RealSpec {
                     ));
                 }
             }
+        }
+        out
+    }
+
+    /// At most `n` targets per capture: its approachable objects in turn from one drawn with
+    /// `seed` (every object when it has no more than `n`).
+    pub fn per_capture(captures: &[Capture], n: usize, seed: u64) -> Vec<Target> {
+        let mut out = Vec::new();
+        for (c, cap) in captures.iter().enumerate() {
+            let ks: Vec<usize> = (0..cap.objects.len())
+                .filter(|&k| cap.objects[k].approachable())
+                .collect();
+            if ks.is_empty() {
+                continue;
+            }
+            let start = Rng::new(frame_seed(seed, STREAM_REAL_TARGETS, c as u64)).below(ks.len());
+            out.extend((0..n.min(ks.len())).map(|j| Target {
+                capture: c,
+                object: ks[(start + j) % ks.len()],
+            }));
         }
         out
     }
@@ -276,7 +298,7 @@ impl RealSpec {
         {
             let pose = &path.trajectory.poses[f];
             let carried = self.carried(path, f);
-            let ideal = splat::render(cap, pose, &intr, carried);
+            let ideal = splat::render_coarse(cap, pose, &intr, carried);
             let u = splat::unseen_share(cap, &ideal, pose, &intr, Some(path.object), carried);
             worst = worst.max(u.share);
             if worst > self.config.max_unseen_share {
@@ -512,5 +534,149 @@ impl RealSequence {
     /// Its protocol.
     pub fn protocol(&self) -> Protocol {
         self.path.protocol
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::d415_intrinsics;
+    use crate::protocol::Trajectory;
+    use crate::real::capture::tests::synthetic_boxes;
+
+    fn spec(input: &CaptureInput, protocol: Protocol, seed: u64) -> RealSpec {
+        let captures = vec![Capture::build(input, 1).unwrap()];
+        let mut config = RealConfig::default();
+        config.approach.protocol = protocol;
+        RealSpec {
+            targets: RealSpec::every_object(&captures, 1),
+            captures,
+            config,
+            sensor: SensorModel::d415(),
+            intrinsics: d415_intrinsics(160, 120).unwrap(),
+            min_visible_px: 30,
+            seed,
+            fingers: FingerCache::default(),
+        }
+    }
+
+    /// A still camera at `eye` looking at `gaze`, 12 frames.
+    fn still(object: usize, eye: Vec3, gaze: Vec3) -> RealPath {
+        let pose = Pose::look_at(eye, gaze, 0.0).unwrap();
+        RealPath {
+            object,
+            protocol: Protocol::Grasp,
+            trajectory: Trajectory {
+                poses: vec![pose; 12],
+                times_s: (0..12).map(|i| f64::from(i) / 10.0).collect(),
+                phases: vec![Phase::Approach; 12],
+                carried: vec![None; 12],
+                hand_occlusion: vec![0.0; 12],
+            },
+            near_m: 0.2,
+            stop: None,
+            view_angle_deg: 0.0,
+            reach_s: None,
+        }
+    }
+
+    #[test]
+    fn views_of_what_the_capture_never_saw_are_rejected() {
+        // A tall box: the capture (from x < 0) saw its front and top, not the table behind it.
+        let input = synthetic_boxes(&[([0.6, 0.0], 0.08, 0.15)]);
+        let s = spec(&input, Protocol::Grasp, 1);
+        let cap = &s.captures[0];
+        let max = s.config.max_unseen_share;
+        let front = s.worst_view(cap, &still(0, [0.25, 0.0, 0.45], [0.6, 0.0, 0.1]));
+        let behind = s.worst_view(cap, &still(0, [1.0, 0.0, 0.2], [0.6, 0.0, 0.1]));
+        assert!(front <= 0.05, "front {front}");
+        assert!(behind > max, "behind {behind} vs {max}");
+        // Drawn paths come from the capture's side and pass.
+        for i in 0..4 {
+            let seq = s.sequence(i % s.targets.len()).unwrap().unwrap();
+            assert!(seq.max_unseen_share <= max);
+            assert!(seq.path.view_angle_deg <= s.config.view_cone_deg + 1e-9);
+        }
+    }
+
+    #[test]
+    fn sequences_and_frames_are_deterministic_per_seed() {
+        let input = synthetic_boxes(&[([0.6, 0.0], 0.05, 0.05), ([0.6, 0.2], 0.04, 0.08)]);
+        for protocol in [
+            Protocol::Grasp,
+            Protocol::Withdraw,
+            Protocol::PassBy,
+            Protocol::Rest,
+        ] {
+            let a = spec(&input, protocol, 7);
+            let b = spec(&input, protocol, 7);
+            let (sa, sb) = (
+                a.sequence(0).unwrap().unwrap(),
+                b.sequence(0).unwrap().unwrap(),
+            );
+            assert_eq!(sa, sb, "{protocol}");
+            let f = sa.frames() / 2;
+            assert_eq!(
+                a.frame(0, &sa, f).unwrap(),
+                b.frame(0, &sb, f).unwrap(),
+                "{protocol}"
+            );
+            let c = spec(&input, protocol, 8);
+            let sc = c.sequence(0).unwrap().unwrap();
+            assert_ne!(
+                sa.path.trajectory.poses, sc.path.trajectory.poses,
+                "{protocol}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_truth_follows_the_simulators_schema_with_the_near_surface() {
+        let input = synthetic_boxes(&[([0.6, 0.0], 0.05, 0.05)]);
+        let s = spec(&input, Protocol::Grasp, 3);
+        let seq = s.sequence(0).unwrap().unwrap();
+        let contact = seq
+            .path
+            .trajectory
+            .phases
+            .iter()
+            .position(|&p| p == Phase::Contact)
+            .unwrap();
+        let f = s.frame(0, &seq, contact).unwrap();
+        let text = serde_json::to_string(&f.truth).unwrap();
+        let back: GroundTruth = serde_json::from_str(&text).unwrap();
+        let sq = back.sequence.unwrap();
+        assert_eq!(sq.protocol, Protocol::Grasp);
+        assert_eq!(sq.phase, Phase::Contact);
+        assert_eq!(sq.approached_object, Some(0));
+        assert!(sq.grasp_expected);
+        assert_eq!(sq.source.as_deref(), Some("synthetic/box"));
+        let near = sq.near_surface_mm.unwrap();
+        assert!((near - seq.path.near_m * 1000.0).abs() < 4.0, "{near}");
+        let e = sq.object_extent_mm.unwrap();
+        assert!((e[2] - 100.0).abs() < 5.0, "{e:?}");
+        // Held frames carry the object with the camera.
+        let held = seq
+            .path
+            .trajectory
+            .phases
+            .iter()
+            .position(|&p| p == Phase::PalmDown)
+            .unwrap();
+        let h = s.frame(0, &seq, held).unwrap().truth;
+        assert!(h.sequence.as_ref().unwrap().held);
+        let c0 = f.truth.objects[0].centre_mm;
+        let c1 = h.objects[0].centre_mm;
+        let hold0 = seq
+            .path
+            .trajectory
+            .phases
+            .iter()
+            .position(|&p| p == Phase::Hold)
+            .unwrap();
+        let c_hold = s.frame(0, &seq, hold0).unwrap().truth.objects[0].centre_mm;
+        let d = |a: Vec3, b: Vec3| norm([a[0] - b[0], a[1] - b[1], a[2] - b[2]]);
+        assert!(d(c_hold, c1) < 1e-6, "{c_hold:?} vs {c1:?}");
+        assert!(d(c0, c_hold) < 10.0, "{c0:?} vs {c_hold:?}");
     }
 }

@@ -21,7 +21,8 @@
 //! A path is rejected ([`Reject`]) when the camera comes within `hand_radius_m` of an object's
 //! occupancy prism (another object's, or the approached one's before contact) or of the
 //! background, or goes below the table top; and, in the reach, when the line of sight from the
-//! camera to the approached object's centroid passes through another object's prism. The view
+//! camera to the point the hand is aimed at (the approached object's captured point nearest to
+//! the camera at the end of the reach) passes through another object's prism. The view
 //! test (unseen space) is the renderer's ([`crate::real::splat::unseen_share`]), applied by
 //! [`crate::real::RealSpec`].
 
@@ -214,7 +215,8 @@ pub enum Reject {
     ThroughBackground,
     /// … below the table top.
     BelowTable,
-    /// Another object blocks the line of sight to the approached one during the reach.
+    /// Another object blocks the line of sight to the point of the approached one the hand is
+    /// aimed at, during the reach.
     LineOfSight,
     /// A view shows too much space the capture never saw.
     Unseen,
@@ -700,9 +702,16 @@ fn rest(
 pub fn check_path(cap: &Capture, path: &RealPath, cfg: &RealConfig) -> Result<(), Reject> {
     let r = cfg.hand_radius_m;
     let k = path.object;
-    let target = &cap.objects[k];
     let background = crate::real::capture::PointGrid::background(cap);
     let traj = &path.trajectory;
+    // The hand is aimed at the point of the object it reaches: the nearest to the camera at the
+    // end of the reach.
+    let reach_end = traj
+        .phases
+        .iter()
+        .rposition(|&p| p == Phase::Approach)
+        .unwrap_or(0);
+    let aim = cap.nearest_point_m(k, traj.poses[reach_end].translation_m);
     for (i, pose) in traj.poses.iter().enumerate() {
         let eye = pose.translation_m;
         let phase = traj.phases.get(i).copied().unwrap_or(Phase::Rest);
@@ -725,12 +734,11 @@ pub fn check_path(cap: &Capture, path: &RealPath, cfg: &RealConfig) -> Result<()
         }
         let reaching = phase == Phase::Approach && path.protocol.approaches_an_object();
         if reaching {
-            let goal = target.centroid_m;
             let blocked = cap
                 .objects
                 .iter()
                 .enumerate()
-                .any(|(j, o)| j != k && o.blocks(eye, goal));
+                .any(|(j, o)| j != k && o.blocks(eye, aim));
             if blocked {
                 return Err(Reject::LineOfSight);
             }
@@ -776,6 +784,74 @@ mod tests {
             let mut order = traj.phases.clone();
             order.dedup();
             assert_eq!(order.len(), 6, "{order:?}");
+        }
+    }
+
+    /// A hand-made reach from `from` straight to `to`, gazing at `gaze`, 30 frames.
+    fn straight_path(object: usize, from: Vec3, to: Vec3, gaze: Vec3) -> RealPath {
+        let mut out = empty_trajectory(30);
+        for i in 0..30 {
+            let s = i as f64 / 29.0;
+            let eye = add(from, scale(sub(to, from), s));
+            let pose = look(eye, gaze, 0.0).unwrap();
+            push(&mut out, pose, i as f64 / 10.0, Phase::Approach, None, 0.0);
+        }
+        RealPath {
+            object,
+            protocol: Protocol::Grasp,
+            trajectory: out,
+            near_m: 0.1,
+            stop: Some(Stop::Smooth),
+            view_angle_deg: 0.0,
+            reach_s: Some(3.0),
+        }
+    }
+
+    #[test]
+    fn paths_through_an_object_or_behind_a_blocked_line_of_sight_are_rejected() {
+        // A tall box (index 0) in front of a low one (index 1), both on the capture's line of
+        // sight.
+        let input = crate::real::capture::tests::synthetic_boxes(&[
+            ([0.45, 0.0], 0.05, 0.12),
+            ([0.75, 0.0], 0.05, 0.03),
+        ]);
+        let cap = Capture::build(&input, 1).unwrap();
+        let cfg = cfg(Protocol::Grasp);
+        let target = cap.objects[1].centroid_m;
+        // Sideways through the front box (its line of sight to the low box clear until then).
+        let through = straight_path(1, [0.45, -0.3, 0.12], [0.45, 0.3, 0.12], target);
+        assert_eq!(check_path(&cap, &through, &cfg), Err(Reject::ThroughObject));
+        // In front of a wide tall box, reaching for a low box that peeks out behind it.
+        let wide = Capture::build(
+            &crate::real::capture::tests::synthetic_boxes(&[
+                ([0.45, 0.0], 0.12, 0.12),
+                ([0.75, 0.15], 0.05, 0.03),
+            ]),
+            1,
+        )
+        .unwrap();
+        assert_eq!(wide.objects.len(), 2);
+        let goal = wide.objects[1].centroid_m;
+        let hidden = straight_path(1, [0.05, -0.05, 0.15], [0.2, -0.05, 0.15], goal);
+        assert_eq!(check_path(&wide, &hidden, &cfg), Err(Reject::LineOfSight));
+        // From above, over the front box: clear.
+        let above = straight_path(1, [0.45, 0.0, 0.6], [0.72, 0.0, 0.25], target);
+        assert_eq!(check_path(&cap, &above, &cfg), Ok(()));
+        // Below the table.
+        let below = straight_path(1, [0.2, 0.4, 0.1], [0.2, 0.4, -0.05], target);
+        assert_eq!(check_path(&cap, &below, &cfg), Err(Reject::BelowTable));
+        // Every drawn path to the low box keeps clear of the tall one and sees its target.
+        for seed in 0..16 {
+            let Ok(p) = draw_path(&cap, 1, &cfg, &mut Rng::new(seed)) else {
+                continue;
+            };
+            for (i, pose) in p.trajectory.poses.iter().enumerate() {
+                let eye = pose.translation_m;
+                assert!(cap.objects[0].prism_distance_m(eye) >= cfg.hand_radius_m);
+                if p.trajectory.phases[i] == Phase::Approach {
+                    assert!(!cap.objects[0].blocks(eye, target), "seed {seed} frame {i}");
+                }
+            }
         }
     }
 

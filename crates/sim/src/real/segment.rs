@@ -14,12 +14,14 @@
 //! | `none` (unlabelled frames) | — | found geometrically |
 //!
 //! The geometric part (`instance`, `mask`, `none`): the support plane by RANSAC over the pixels
-//! no label claims (the plane with the most points within [`plane_tolerance_m`]), least-squares
-//! refit on its inliers; then the connected pieces of what rises more than [`MIN_HEIGHT_M`] above
+//! no label claims (planes with the most points within [`plane_tolerance_m`], least-squares
+//! refit on their inliers; of the large ones parallel to the largest, the nearest the camera:
+//! [`support_plane`]); then the connected pieces of what rises more than [`MIN_HEIGHT_M`] above
 //! it (4-neighbours closer than [`link_distance_m`] in space), each an object if it stands over the
 //! table (its centroid, dropped onto the plane, inside the convex hull of the table's pixels),
-//! is no taller than [`MAX_OBJECT_HEIGHT_M`], no wider than [`MAX_OBJECT_WIDTH_M`] and has at
-//! least [`MIN_OBJECT_PX`] pixels; everything else is background. This is a segmentation by geometry,
+//! is no taller than [`MAX_OBJECT_HEIGHT_M`], no wider than [`MAX_OBJECT_WIDTH_M`], not a sliver
+//! (thinner than [`MIN_THICKNESS_M`] and more than 3 times as tall) and has at least
+//! [`MIN_OBJECT_PX`] pixels; everything else is background. This is a segmentation by geometry,
 //! not a human label: said so in the set's manifest.
 
 use exograsp_core::pca::sym_eigen;
@@ -39,6 +41,8 @@ pub const MAX_OBJECT_HEIGHT_M: f64 = 0.45;
 pub const MAX_OBJECT_WIDTH_M: f64 = 0.6;
 /// Pieces with fewer pixels are background (noise, a crumb), px of the capture.
 pub const MIN_OBJECT_PX: usize = 150;
+/// Pieces thinner than this and more than 3 times as tall are background (slivers), m.
+pub const MIN_THICKNESS_M: f64 = 0.015;
 
 /// A label convention of a real capture (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -162,7 +166,7 @@ pub fn segment(
         let free: Vec<usize> = (0..n)
             .filter(|&i| labels[i] != LABEL_NONE && labels[i] < LABEL_OBJECT0)
             .collect();
-        fit_plane(depth, intr, &free, rng)?
+        support_plane(depth, intr, &free, rng)?
     };
     if !convention.complete() {
         classify_free(
@@ -395,6 +399,55 @@ pub fn fit_plane(
     Ok(refit(&inliers).unwrap_or((nrm, d)))
 }
 
+/// The support plane among the pixels no label claims: up to [`SUPPORT_CANDIDATES`] planes
+/// fitted in turn ([`fit_plane`], each on the pixels the earlier ones leave), of those with at
+/// least [`SUPPORT_MIN_SHARE`] of the pixels and a normal within [`SUPPORT_PARALLEL_DEG`] of the
+/// first's (a table and the floor below it; not a wall) the one nearest the camera — the table,
+/// not the floor it stands on.
+fn support_plane(
+    depth: &DepthImage,
+    intr: &Intrinsics,
+    pixels: &[usize],
+    rng: &mut Rng,
+) -> Result<([f64; 3], f64), SimError> {
+    let first = fit_plane(depth, intr, pixels, rng)?;
+    let mut best = first;
+    let mut left: Vec<usize> = pixels.to_vec();
+    let mut plane = first;
+    for _ in 1..SUPPORT_CANDIDATES {
+        left.retain(|&i| {
+            pixel_point(depth, intr, i)
+                .is_some_and(|p| (dot(plane.0, p) + plane.1).abs() > plane_tolerance_m(p[2]))
+        });
+        if left.len() < (SUPPORT_MIN_SHARE * pixels.len() as f64) as usize || left.len() < 50 {
+            break;
+        }
+        let Ok(next) = fit_plane(depth, intr, &left, rng) else {
+            break;
+        };
+        let on = left
+            .iter()
+            .filter(|&&i| {
+                pixel_point(depth, intr, i)
+                    .is_some_and(|p| (dot(next.0, p) + next.1).abs() <= plane_tolerance_m(p[2]))
+            })
+            .count();
+        let parallel = dot(next.0, first.0) >= SUPPORT_PARALLEL_DEG.to_radians().cos();
+        if parallel && on as f64 >= SUPPORT_MIN_SHARE * pixels.len() as f64 && next.1 < best.1 {
+            best = next;
+        }
+        plane = next;
+    }
+    Ok(best)
+}
+
+/// Planes tried for the support.
+pub const SUPPORT_CANDIDATES: usize = 3;
+/// A support candidate holds at least this share of the unlabelled pixels.
+pub const SUPPORT_MIN_SHARE: f64 = 0.1;
+/// A support candidate's normal is within this of the largest plane's, degrees.
+pub const SUPPORT_PARALLEL_DEG: f64 = 15.0;
+
 /// Least-squares plane of `pts` (the smallest principal axis), normal towards the origin.
 fn refit(pts: &[Vec3]) -> Option<([f64; 3], f64)> {
     if pts.len() < 3 {
@@ -477,13 +530,17 @@ fn classify_free(
             .iter()
             .map(|&p| height(p))
             .fold(f64::NEG_INFINITY, f64::max);
-        let width = horizontal_width(&pts, nrm);
+        let (width, thickness) = horizontal_extents(&pts, nrm);
+        // A standing sliver thinner than a finger (a wall's or a bin's edge cut off by missing
+        // depth) is not an object.
+        let sliver = thickness < MIN_THICKNESS_M && top > 3.0 * thickness;
         let m = pts.len() as f64;
         let centroid = pts.iter().fold([0.0; 3], |a, p| {
             [a[0] + p[0] / m, a[1] + p[1] / m, a[2] + p[2] / m]
         });
         let over_table = crate::real::capture::polygon_distance(&table_hull, flat(centroid)) == 0.0;
-        let object = over_table && top <= MAX_OBJECT_HEIGHT_M && width <= MAX_OBJECT_WIDTH_M;
+        let object =
+            over_table && !sliver && top <= MAX_OBJECT_HEIGHT_M && width <= MAX_OBJECT_WIDTH_M;
         if !object || names.len() + usize::from(LABEL_OBJECT0) >= usize::from(u16::MAX) {
             continue;
         }
@@ -507,9 +564,9 @@ fn plane_axes(nrm: Vec3) -> (Vec3, Vec3) {
     (e1, cross(nrm, e1))
 }
 
-/// The largest horizontal distance between two of `pts` (over 16 directions in the plane of
-/// normal `nrm`), m.
-fn horizontal_width(pts: &[Vec3], nrm: Vec3) -> f64 {
+/// The largest and the smallest horizontal spread of `pts` over 16 directions in the plane of
+/// normal `nrm` (its width and its thickness), m.
+fn horizontal_extents(pts: &[Vec3], nrm: Vec3) -> (f64, f64) {
     let (e1, e2) = plane_axes(nrm);
     (0..16)
         .map(|k| {
@@ -527,7 +584,7 @@ fn horizontal_width(pts: &[Vec3], nrm: Vec3) -> f64 {
                 });
             hi - lo
         })
-        .fold(0.0, f64::max)
+        .fold((0.0, f64::INFINITY), |(w, t), x| (w.max(x), t.min(x)))
 }
 
 #[cfg(test)]

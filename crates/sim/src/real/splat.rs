@@ -67,6 +67,27 @@ pub fn render(
     intr: &Intrinsics,
     carried: Option<Carried>,
 ) -> IdealFrame {
+    render_points(cap, &cap.points, world_from_camera, intr, carried)
+}
+
+/// [`render`] from the capture's coarse points (a quarter as many: for views of a quarter of the
+/// resolution).
+pub fn render_coarse(
+    cap: &Capture,
+    world_from_camera: &Pose,
+    intr: &Intrinsics,
+    carried: Option<Carried>,
+) -> IdealFrame {
+    render_points(cap, &cap.coarse, world_from_camera, intr, carried)
+}
+
+fn render_points(
+    cap: &Capture,
+    pts: &crate::real::capture::Points,
+    world_from_camera: &Pose,
+    intr: &Intrinsics,
+    carried: Option<Carried>,
+) -> IdealFrame {
     let (w, h) = (intr.width as usize, intr.height as usize);
     let mut f = IdealFrame {
         width: intr.width,
@@ -76,13 +97,12 @@ pub fn render(
         cos_incidence: vec![0.0; w * h],
     };
     let camera_from_world = world_from_camera.inverse();
-    let carried_range = carried.map(|c| cap.objects[c.object].range.clone());
+    let carried_label = carried.map(|c| cap.objects[c.object].label);
     let camera_from_carried = carried.map(|c| camera_from_world.compose(&c.motion));
     let frustum = Frustum::of(intr);
-    let pts = &cap.points;
     for tile in &pts.tiles {
-        let m = match (&carried_range, &camera_from_carried) {
-            (Some(r), Some(m)) if r.contains(&tile.range.start) => m,
+        let m = match (carried_label, &camera_from_carried) {
+            (Some(l), Some(m)) if pts.label.get(tile.range.start) == Some(&l) => m,
             _ => &camera_from_world,
         };
         if !frustum.may_see(m.transform_point(tile.centre_m), tile.radius_m) {

@@ -347,6 +347,18 @@ impl ApproachSpec {
             .copied()
             .ok_or_else(|| error::invalid("approached_index", "an object of the scene", k))?;
         let dist_mm = geometry::norm(c) * 1000.0;
+        // The whole protocol's sequences also give the near surface and the size (the `approach`
+        // sets stay as they were).
+        let (near_surface_mm, object_extent_mm) = if seq.protocol == Protocol::Approach {
+            (None, None)
+        } else {
+            let o = &seq.scene.objects[k];
+            let carried = seq.carried(frame).filter(|_| k == seq.approached_index);
+            (
+                Some(near_surface_m(o, carried, pose.translation_m) * 1000.0),
+                Some(extent_mm(o)),
+            )
+        };
         let phase = seq.phase(frame);
         let time_s = seq
             .times_s
@@ -372,13 +384,75 @@ impl ApproachSpec {
             grasp_expected: seq.protocol.grasp_expected(),
             held: seq.carried(frame).is_some(),
             hand_occlusion: seq.hand_occlusion(frame),
-            near_surface_mm: None,
-            object_extent_mm: None,
+            near_surface_mm,
+            object_extent_mm,
             source: None,
             unseen_share: None,
         });
         Ok(f)
     }
+}
+
+/// Distance from `q` to the surface of placed object `o` moved by `carried` (world), m: GJK
+/// from the point to each of its convex parts ([`contact::convex_distance_m`]).
+pub fn near_surface_m(o: &scene::PlacedObject, carried: Option<Pose>, q: Vec3) -> f64 {
+    let world_from_object = match carried {
+        Some(m) => m.compose(&o.pose()),
+        None => o.pose(),
+    };
+    let point = contact::ConvexPart {
+        shape: geometry::Shape::Sphere { radius_m: 0.0 },
+        pose: Pose {
+            rotation: geometry::Rot3::IDENTITY,
+            translation_m: q,
+        },
+    };
+    o.spec
+        .parts(o.lying)
+        .iter()
+        .map(|(shape, p)| {
+            let part = contact::ConvexPart {
+                shape: *shape,
+                pose: world_from_object.compose(p),
+            };
+            contact::convex_distance_m(&point, &part)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A placed object's size: length and width on the table (length ≥ width) and height, mm.
+pub fn extent_mm(o: &scene::PlacedObject) -> [f64; 3] {
+    use catalogue::ObjectShape as S;
+    let [a, b, h] = match o.spec.shape {
+        S::Sphere { diameter_mm: d } => [d, d, d],
+        S::Ellipsoid {
+            length_mm,
+            width_mm,
+            height_mm,
+        } => [length_mm, width_mm, height_mm],
+        S::Pear {
+            diameter_mm,
+            height_mm,
+            ..
+        } => [diameter_mm, diameter_mm, height_mm],
+        S::Cylinder {
+            diameter_mm,
+            height_mm,
+            may_lie,
+        } => {
+            if o.lying && may_lie {
+                [height_mm, diameter_mm, diameter_mm]
+            } else {
+                [diameter_mm, diameter_mm, height_mm]
+            }
+        }
+        S::Cuboid {
+            length_mm,
+            width_mm,
+            height_mm,
+        } => [length_mm, width_mm, height_mm],
+    };
+    [a.max(b), a.min(b), h]
 }
 
 #[cfg(test)]

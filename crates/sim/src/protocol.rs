@@ -1055,6 +1055,39 @@ mod tests {
     }
 
     #[test]
+    fn whole_protocol_truth_gives_the_near_surface_and_the_size() {
+        // The softball (a 96 mm sphere): its surface is its centre distance less 48 mm, held or
+        // not.
+        let s = spec(Protocol::Grasp, "softball", 4, (0, 0));
+        let seq = s.sequence(0).unwrap();
+        for f in [0, seq.poses.len() / 2, seq.poses.len() - 1] {
+            let t = s.frame(0, &seq, f).unwrap().truth.sequence.unwrap();
+            let near = t.near_surface_mm.unwrap();
+            assert!(
+                (near - (t.camera_to_object_mm - 48.0)).abs() < 1e-3,
+                "frame {f}: {near}"
+            );
+            assert_eq!(t.object_extent_mm, Some([96.0, 96.0, 96.0]));
+        }
+        // A box: the near surface is nearer than the centre by at most its half diagonal.
+        let s = spec(Protocol::Withdraw, "small_storage_box", 5, (0, 0));
+        let seq = s.sequence(0).unwrap();
+        let t = s.frame(0, &seq, 10).unwrap().truth.sequence.unwrap();
+        let e = t.object_extent_mm.unwrap();
+        let half_diagonal = 0.5 * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+        let gap = t.camera_to_object_mm - t.near_surface_mm.unwrap();
+        assert!(
+            gap > 0.0 && gap <= half_diagonal + 1e-6,
+            "{gap} vs {half_diagonal}"
+        );
+        // The RSR approach sets keep their files as they were.
+        let s = spec(Protocol::Approach, "softball", 4, (0, 0));
+        let seq = s.sequence(0).unwrap();
+        let t = s.frame(0, &seq, 0).unwrap().truth.sequence.unwrap();
+        assert_eq!((t.near_surface_mm, t.object_extent_mm), (None, None));
+    }
+
+    #[test]
     fn every_object_can_be_grasped() {
         for (n, o) in crate::CATALOGUE.iter().enumerate() {
             let s = spec(Protocol::Grasp, o.name, 100 + n as u64, (0, 0));

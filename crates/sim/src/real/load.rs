@@ -8,6 +8,10 @@
 //! `mask` or `seg`, or as `PREFIX-mask.png` / `PREFIX_mask.png` (ClearGrasp) where PREFIX is the
 //! name up to its first `-` or `_`.
 //!
+//! A frame with an empty-scene frame beside it ([`background_of`]: ARC 2017's `…-input-N` and
+//! `…-background-N`) gets a mask of what stands where the empty scene had nothing
+//! ([`background_mask`]); the empty-scene frames are not captures themselves.
+//!
 //! The convention, unless given: `sim` when `NAME_gt.json` is beside the frame; `mask` when the
 //! image has one non-zero value; `mosd` when every label is 0, 1–9 or ≥ 20 and some is ≥ 20;
 //! `instance` otherwise; `none` without a label image.
@@ -175,11 +179,50 @@ pub fn load_captures(path: &Path, options: &LoadOptions) -> Result<Vec<CaptureIn
         .as_ref()
         .map(read_intrinsics)
         .transpose()?;
+    // A frame that is another's empty scene is its background, not a capture.
+    let backgrounds: Vec<PathBuf> = files.iter().filter_map(|f| background_of(f)).collect();
     files
         .iter()
+        .filter(|f| !backgrounds.contains(f))
         .map(|f| load_one(f, &set, shared.as_ref(), options))
         .collect()
 }
+
+/// The empty-scene frame of `file`, if one is beside it: its name with `input` or `image`
+/// replaced by `background` (ARC 2017's `paralleljaw-input-0.depth.png` and
+/// `paralleljaw-background-0.depth.png`).
+pub fn background_of(file: &Path) -> Option<PathBuf> {
+    let name = file.file_name()?.to_string_lossy().into_owned();
+    ["input", "image"].iter().find_map(|word| {
+        let candidate = file.with_file_name(name.replacen(word, "background", 1));
+        (name.contains(word) && candidate != file && candidate.is_file()).then_some(candidate)
+    })
+}
+
+/// The objects of a frame against its empty scene: 1 where the frame has depth nearer than the
+/// background's by more than [`BACKGROUND_STEP_M`] plus 1 % of the depth (something stands
+/// there that the empty scene did not have), 0 elsewhere — a mask ([`Convention::Mask`]).
+pub fn background_mask(
+    depth: &exograsp_core::DepthImage,
+    background: &exograsp_core::DepthImage,
+) -> Vec<u16> {
+    depth
+        .data
+        .iter()
+        .zip(&background.data)
+        .map(|(&d, &b)| {
+            let (z, zb) = (
+                f64::from(d) * depth.depth_unit_m,
+                f64::from(b) * background.depth_unit_m,
+            );
+            u16::from(d != 0 && b != 0 && zb - z > BACKGROUND_STEP_M + 0.01 * z)
+        })
+        .collect()
+}
+
+/// A frame's pixel is an object's when nearer than its empty scene by this (plus 1 % of the
+/// depth), m.
+pub const BACKGROUND_STEP_M: f64 = 0.008;
 
 fn load_one(
     file: &Path,
@@ -196,6 +239,27 @@ fn load_one(
     entry.mask_invalid(&mut depth);
     let name = frame_name(file);
     let gt_path = file.with_file_name(format!("{name}_gt.json"));
+    if options.labels.is_none() && matches!(options.convention, None | Some(Convention::Mask)) {
+        if let Some(bg) = background_of(file) {
+            let mut background = read_depth(&bg, unit)?;
+            entry.mask_invalid(&mut background);
+            if (background.width, background.height) != (depth.width, depth.height) {
+                return Err(capture_error(
+                    &bg,
+                    "a background of another size than its frame",
+                ));
+            }
+            return Ok(CaptureInput {
+                set: set.to_string(),
+                name,
+                labels: Some(background_mask(&depth, &background)),
+                depth,
+                intrinsics: entry.intrinsics,
+                convention: Convention::Mask,
+                sim_names: Vec::new(),
+            });
+        }
+    }
     let label_path = match &options.labels {
         Some(p) => Some(p.clone()),
         None if options.convention == Some(Convention::None) => None,
@@ -295,6 +359,46 @@ mod tests {
         assert_eq!(c[0], Path::new("d/learn05_label.png"));
         let c = label_candidates(Path::new("d/000000080-opaque-depth-img-mm.png"));
         assert!(c.contains(&PathBuf::from("d/000000080-mask.png")));
+    }
+
+    #[test]
+    fn a_frame_with_its_empty_scene_gets_a_mask_and_the_empty_scene_is_no_capture() {
+        let dir = tempfile::tempdir().unwrap();
+        // Depth in 0.1 mm (ARC's unit): a floor at 0.8 m, a 6 cm high object in the frame.
+        let (w, h) = (96u32, 72u32);
+        let floor = vec![8000u16; (w * h) as usize];
+        let mut frame = floor.clone();
+        for v in 30..50 {
+            for u in 40..60 {
+                frame[v * w as usize + u] = 7400;
+            }
+        }
+        let write = |name: &str, data: &[u16]| {
+            let img = exograsp_core::DepthImage::new(w, h, 1e-4, data.to_vec()).unwrap();
+            exograsp_io::write_depth_png(
+                dir.path().join(name),
+                &img,
+                exograsp_io::Overwrite::Allow,
+            )
+            .unwrap();
+        };
+        write("bin-input-0.depth.png", &frame);
+        write("bin-background-0.depth.png", &floor);
+        std::fs::write(
+            dir.path().join("intrinsics.json"),
+            r#"{"width":96,"height":72,"fx":90,"fy":90,"cx":47.5,"cy":35.5,"mm_per_unit":0.1}"#,
+        )
+        .unwrap();
+        let caps = load_captures(dir.path(), &LoadOptions::default()).unwrap();
+        assert_eq!(caps.len(), 1, "the empty scene is not a capture");
+        let c = &caps[0];
+        assert_eq!(
+            (c.name.as_str(), c.convention),
+            ("bin-input-0", Convention::Mask)
+        );
+        assert_eq!(c.depth.depth_unit_m, 1e-4);
+        let mask = c.labels.as_ref().unwrap();
+        assert_eq!(mask.iter().filter(|&&m| m == 1).count(), 400);
     }
 
     #[test]

@@ -106,6 +106,33 @@ fn scenes_are_complete_consistent_and_reproducible() {
 }
 
 #[test]
+fn d435_scenes_have_the_d435_colour_intrinsics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d435");
+    let o = exograsp(&[
+        "sim",
+        "scenes",
+        "--out",
+        out.to_str().unwrap(),
+        "--count",
+        "1",
+        "--width",
+        "128",
+        "--height",
+        "96",
+        "--sensor",
+        "d435",
+        "--camera-distance-m",
+        "0.8",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let intr = read_json(&out.join("intrinsics.json"));
+    // 42.5° vertical FOV: fx = 48 / tan(21.25°) = 123.4 px (the D415’s 40° gives 131.9).
+    let fx = intr["fx"].as_f64().unwrap();
+    assert!((fx - 123.43).abs() < 0.01, "{intr}");
+}
+
+#[test]
 fn refuses_a_non_empty_directory_unless_forced() {
     let tmp = tempfile::tempdir().unwrap();
     std::fs::write(tmp.path().join("mine.txt"), b"keep").unwrap();
@@ -144,7 +171,15 @@ fn wrong_input_gives_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("x");
     let out = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 10] = [
+    let cases: [(&[&str], &str); 12] = [
+        (
+            &["sim", "scenes", "--out", out, "--sensor", "d455"],
+            "--sensor: expected d415 or d435, got \"d455\"",
+        ),
+        (
+            &["sim", "scenes", "--out", out, "--camera-distance-m", "9"],
+            "--camera-distance-m",
+        ),
         (
             &["sim", "scenes", "--out", out, "--objects", "apple,tomato"],
             "unknown object \"tomato\"",

@@ -99,6 +99,16 @@ fn main() {
             d.target.map(|t| (t.id, t.centroid_mm.map(|v| v.round()))),
             d.timing_ms
         );
+        if std::env::var("PROBE_BEND").is_ok() {
+            let s = det.support_surface();
+            let (peak, recovered) = s.last_fit();
+            println!(
+                "  bend: applied {} peak {peak:.1} mm, recovered {:.0} % of the band's misses, q {:?}",
+                s.is_active(),
+                100.0 * recovered,
+                s.coefficients().map(|v| (v * 10.0).round() / 10.0)
+            );
+        }
         if std::env::var("PROBE_CANDIDATES").is_ok() {
             let (c, k) = det.plane_candidates();
             for (i, c) in c.iter().enumerate() {

@@ -212,6 +212,12 @@ pub struct PlaneConfig {
     /// A plane holds objects when at least this many points stand on it. Default 30 (the
     /// smallest target's `target.min_cluster_points`, counted in the frame's own points).
     pub min_standing_points: usize,
+    /// The support surface ([`crate::surface`]): the largest bend of the sensor's depth across
+    /// the image that is taken out of the support plane, mm — points within it of the plane
+    /// fit the bend, and the bend is clamped to it. Default 25 mm: a RealSense D435 bends a
+    /// table by 3–15 mm across the image at 0.7–1 m (ClearGrasp D435 frames), and twice the
+    /// plane band leaves room for the objects' feet to be told from it. 0 = the plane alone.
+    pub max_bend_mm: f64,
 }
 
 impl Default for PlaneConfig {
@@ -225,6 +231,7 @@ impl Default for PlaneConfig {
             min_support_ratio: 0.1,
             stand_height_mm: 300.0,
             min_standing_points: 30,
+            max_bend_mm: 25.0,
         }
     }
 }
@@ -591,6 +598,7 @@ impl DetectConfig {
                 "target.min_cluster_points=1",
                 "target.min_cluster_measure=\"points\"",
                 "min_valid_points=3",
+                "plane.max_bend_mm=0",
             ]),
             "exact" => Ok(&["cloud.decimation=1"]),
             other => Err(format!(
@@ -830,6 +838,12 @@ impl DetectConfig {
             "plane.stand_height_mm",
             "a finite value > 0 (mm)",
             pl.stand_height_mm,
+        )?;
+        check(
+            pl.max_bend_mm.is_finite() && (0.0..=200.0).contains(&pl.max_bend_mm),
+            "plane.max_bend_mm",
+            "a value in 0..=200 mm (0 = the plane alone)",
+            pl.max_bend_mm,
         )?;
         Ok(())
     }

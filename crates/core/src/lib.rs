@@ -12,6 +12,7 @@
 //! | ε-neighbourhood density ρ, confidence w | [`density`] | eq. 4–5 |
 //! | PROSAC plane | [`prosac`] | eq. 6–9 |
 //! | support plane among several PROSAC planes | [`support`] | (not in the paper) |
+//! | the support surface: the plane with the sensor's bend | [`surface`] | (not in the paper) |
 //! | residual H_t, DBSCAN (ε, μ) | [`dbscan`] | Section II-C |
 //! | touching / stacked objects split at concave creases | [`separate`] | (not in the paper) |
 //! | PCA centroid, scene graph G_t, target | [`pca`], [`target`] | eq. 14 |
@@ -35,6 +36,7 @@ pub mod rng;
 pub mod scene;
 pub mod separate;
 pub mod support;
+pub mod surface;
 pub mod target;
 
 pub use config::DetectConfig;

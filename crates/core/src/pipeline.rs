@@ -12,6 +12,7 @@ use crate::prosac::Prosac;
 use crate::scene::{Cluster, Detection, Edge, Plane, PlaneFit, StageTimes, Status};
 use crate::separate::{SeparationInput, Separator};
 use crate::support::{unit, SupportSearch};
+use crate::surface::SupportSurface;
 use crate::target::{control_state, select_target_weighted};
 use crate::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
 
@@ -40,6 +41,7 @@ pub struct Detector {
     density: Density,
     prosac: Prosac,
     support: SupportSearch,
+    surface: SupportSurface,
     /// Up direction from an IMU (camera frame, unit), replacing `plane.up` while set.
     up_hint: Option<[f64; 3]>,
     dbscan: Dbscan,
@@ -66,6 +68,8 @@ pub struct Detector {
     hx: Vec<f32>,
     hy: Vec<f32>,
     hz: Vec<f32>,
+    /// Height of each residual point above the support surface, mm.
+    hh: Vec<f32>,
     /// Per-cluster point lists, flattened.
     members: Vec<u32>,
     member_start: Vec<u32>,
@@ -98,6 +102,16 @@ struct Sampling {
     epsilon_mm: f64,
     /// Median depth of the frame, mm (0 without the range rule).
     z_median_mm: f64,
+}
+
+/// The plane's coefficients (n, d) in f32, as every per-point test uses them.
+fn plane_f32(plane: &Plane) -> (f32, f32, f32, f32) {
+    (
+        plane.normal[0] as f32,
+        plane.normal[1] as f32,
+        plane.normal[2] as f32,
+        plane.d_mm as f32,
+    )
 }
 
 /// A frame that matches its intrinsics and whose pixel buffer has width × height values.
@@ -141,6 +155,7 @@ impl Detector {
             density: Density::default(),
             prosac: Prosac::default(),
             support: SupportSearch::default(),
+            surface: SupportSurface::default(),
             up_hint: None,
             dbscan: Dbscan::default(),
             separator: Separator::default(),
@@ -162,6 +177,7 @@ impl Detector {
             hx: Vec::new(),
             hy: Vec::new(),
             hz: Vec::new(),
+            hh: Vec::new(),
             members: Vec::new(),
             member_start: Vec::new(),
             fill: Vec::new(),
@@ -196,6 +212,11 @@ impl Detector {
     /// on the whole cloud) and the index of the chosen one.
     pub fn plane_candidates(&self) -> (&[crate::support::Candidate], usize) {
         (&self.support.candidates, self.support.chosen)
+    }
+
+    /// The support surface of the last frame (the plane's bend across the image, step 3c).
+    pub fn support_surface(&self) -> &SupportSurface {
+        &self.surface
     }
 
     /// The decimation and ε (mm) the last frame was processed with: the configured ones, or
@@ -302,6 +323,8 @@ impl Detector {
         };
         // Step 3b: the support plane among several hypotheses (`plane.rule`).
         let fit = self.choose_support(fit);
+        // Step 3c: the support surface (the plane with the sensor's bend).
+        self.fit_surface(&fit.plane);
         let t3 = clock.now_ns();
         times.prosac = ms(t2, t3);
         det.plane = Some(fit);
@@ -312,7 +335,7 @@ impl Detector {
         // Step 5: DBSCAN (ε, μ) on H_t; 5b: touching and stacked objects split.
         let eps_dbscan = self.dbscan_epsilon_mm(sampling);
         let k = self.cluster(intrinsics, eps_dbscan);
-        let k = self.separate(intrinsics, eps_dbscan, fit.plane, k);
+        let k = self.separate(intrinsics, eps_dbscan, k);
         let t5 = clock.now_ns();
         times.dbscan = ms(t4, t5);
         // Step 6: per-cluster PCA → G_t.
@@ -506,25 +529,40 @@ impl Detector {
         fit
     }
 
+    /// Step 3c ([`crate::surface`]): the sensor's bend of the support plane across the image.
+    fn fit_surface(&mut self, plane: &Plane) {
+        let (a, b, c, d) = plane_f32(plane);
+        let cloud = &self.cloud;
+        self.surface.fit(
+            cloud.len(),
+            cloud.image_size(),
+            |i| a * cloud.x[i] + b * cloud.y[i] + c * cloud.z[i] + d,
+            |i| cloud.pixel[i],
+            self.config.plane.max_bend_mm,
+            self.config.prosac.tau_mm,
+        );
+    }
+
     /// Step 4: H_t = P \ π* (and, with `residual.drop_far_side`, without the far side of the
     /// plane; without the points of background planes): the plane's inliers labelled, the
-    /// residual's indices and coordinates gathered.
+    /// residual's indices, coordinates and heights above the support surface gathered.
     fn residual(&mut self, plane: &Plane) {
         let tau = self.config.prosac.tau_mm as f32;
-        let (a, b, c, d) = (
-            plane.normal[0] as f32,
-            plane.normal[1] as f32,
-            plane.normal[2] as f32,
-            plane.d_mm as f32,
-        );
+        let (a, b, c, d) = plane_f32(plane);
         self.residual.clear();
         self.hx.clear();
         self.hy.clear();
         self.hz.clear();
+        self.hh.clear();
         let drop_far = self.config.residual.drop_far_side;
+        let width = self.cloud.image_size().0;
+        let bent = self.surface.is_active();
         for i in 0..self.cloud.len() {
             let (x, y, z) = (self.cloud.x[i], self.cloud.y[i], self.cloud.z[i]);
-            let s = a * x + b * y + c * z + d;
+            let mut s = a * x + b * y + c * z + d;
+            if bent {
+                s -= self.surface.bend_mm(self.cloud.pixel[i], width);
+            }
             if s.abs() <= tau {
                 self.point_labels[i] = LABEL_PLANE;
             } else if (s < 0.0 && drop_far) || self.support.is_background_at(x, y, z, tau) {
@@ -534,6 +572,7 @@ impl Detector {
                 self.hx.push(x);
                 self.hy.push(y);
                 self.hz.push(z);
+                self.hh.push(s);
             }
         }
     }
@@ -577,13 +616,7 @@ impl Detector {
 
     /// Step 5b (`separation.enabled`, not with voxels): DBSCAN's `k` clusters of touching or
     /// stacked objects split ([`Separator`]). Returns the cluster count.
-    fn separate(
-        &mut self,
-        intrinsics: &Intrinsics,
-        eps_dbscan: f32,
-        plane: Plane,
-        k: usize,
-    ) -> usize {
+    fn separate(&mut self, intrinsics: &Intrinsics, eps_dbscan: f32, k: usize) -> usize {
         let cfg = &self.config;
         self.separated = cfg.separation.enabled && cfg.cloud.voxel_mm == 0.0 && k > 0;
         if !self.separated {
@@ -615,7 +648,7 @@ impl Detector {
             focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
             decimation: dcm,
             epsilon_mm: eps_dbscan,
-            plane,
+            height_mm: &self.hh,
         };
         self.separator
             .run(&input, self.dbscan.labels(), k, &cfg.separation)

@@ -51,7 +51,6 @@
 //! `separation.occlusion_deg = 0` with `separation.foot_mm = 0` skips step 5.
 
 use crate::config::SeparationConfig;
-use crate::scene::Plane;
 
 const EMPTY: u32 = u32::MAX;
 const UNASSIGNED: u32 = u32::MAX;
@@ -95,8 +94,8 @@ pub struct SeparationInput<'a> {
     pub decimation: u32,
     /// DBSCAN ε in effect, mm.
     pub epsilon_mm: f32,
-    /// The support plane (heights above it).
-    pub plane: Plane,
+    /// Height of each residual point above the support (the plane, or the support surface), mm.
+    pub height_mm: &'a [f32],
 }
 
 impl SeparationInput<'_> {
@@ -133,15 +132,9 @@ impl SeparationInput<'_> {
         [bx * inv_r, by * inv_r, bz * inv_r]
     }
 
-    /// Height of point `h` above the support plane, mm: n · p + d.
+    /// Height of point `h` above the support, mm.
     fn height(&self, h: usize) -> f32 {
-        let pl = self.plane;
-        let nrm = [
-            pl.normal[0] as f32,
-            pl.normal[1] as f32,
-            pl.normal[2] as f32,
-        ];
-        nrm[0] * self.x[h] + nrm[1] * self.y[h] + nrm[2] * self.z[h] + pl.d_mm as f32
+        self.height_mm[h]
     }
 
     /// Whether points `a` and `b` are within the DBSCAN ε of each other.
@@ -1030,6 +1023,7 @@ mod steps {
         cols: u32,
         rows: u32,
         cell_point: Vec<u32>,
+        height: Vec<f32>,
     }
 
     fn surface(cols: u32, rows: u32, f: impl Fn(i64, i64) -> Option<(f32, i32)>) -> Surface {
@@ -1043,6 +1037,7 @@ mod steps {
             cols,
             rows,
             cell_point: vec![EMPTY; (cols * rows) as usize],
+            height: vec![],
         };
         for r in 0..rows {
             for c in 0..cols {
@@ -1061,11 +1056,18 @@ mod steps {
                 s.labels.push(l);
             }
         }
+        s.set_plane([0.0, -1.0, 0.0], 100.0);
         s
     }
 
     impl Surface {
-        /// The input, the table plane y = 100 mm (height = 100 − y).
+        /// Heights above the plane n · p + d = 0 (by default y = 100 mm: height = 100 − y).
+        fn set_plane(&mut self, n: [f32; 3], d: f32) {
+            self.height = (0..self.x.len())
+                .map(|h| n[0] * self.x[h] + n[1] * self.y[h] + n[2] * self.z[h] + d)
+                .collect();
+        }
+
         fn input(&self) -> SeparationInput<'_> {
             SeparationInput {
                 x: &self.x,
@@ -1078,10 +1080,7 @@ mod steps {
                 focal_px: 100.0,
                 decimation: 1,
                 epsilon_mm: 20.0,
-                plane: Plane {
-                    normal: [0.0, -1.0, 0.0],
-                    d_mm: 100.0,
-                },
+                height_mm: &self.height,
             }
         }
 
@@ -1220,9 +1219,9 @@ mod steps {
     fn the_foot_band_is_the_points_low_above_the_plane() {
         // Against the plane y = 0 the rows 0–5 (y = −15 … +10 mm at 500 mm) are 15, 10, … −10 mm
         // high: all but row 0 are within `foot_mm` = 15 mm of it.
-        let s = surface(4, 6, |_, _| Some((500.0, 0)));
-        let mut input = s.input();
-        input.plane.d_mm = 0.0;
+        let mut s = surface(4, 6, |_, _| Some((500.0, 0)));
+        s.set_plane([0.0, -1.0, 0.0], 0.0);
+        let input = s.input();
         let g = CellGrid::new(&input, &s.cell_point, &s.labels);
         let mut crease = vec![false; s.labels.len()];
         let cfg = SeparationConfig {
@@ -1347,12 +1346,10 @@ mod steps {
                 };
                 Some((z, 0))
             });
-            let mut input = s.input();
             // Heights along the camera axis: the plane z = 560 facing the camera.
-            input.plane = Plane {
-                normal: [0.0, 0.0, -1.0],
-                d_mm: 560.0,
-            };
+            let mut s = s;
+            s.set_plane([0.0, 0.0, -1.0], 560.0);
+            let input = s.input();
             let crease: Vec<bool> = s
                 .cell
                 .iter()

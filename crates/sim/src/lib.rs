@@ -45,7 +45,7 @@ pub use error::SimError;
 pub use layout::{ContactKind, Layout, LayoutConfig};
 pub use protocol::{parse_count_range, Phase, Protocol, ProtocolConfig};
 pub use scene::{generate_scene, Scene, SceneConfig};
-pub use sensor::{d415_intrinsics, SensorModel};
+pub use sensor::{d415_intrinsics, d435_intrinsics, SensorModel};
 pub use source::ApproachSource;
 pub use truth::{min_target_px, GroundTruth, DEFAULT_MIN_VISIBLE_PX};
 

@@ -22,8 +22,22 @@
 //! - **Flying pixels** (optional): at depth discontinuities a pixel takes a depth between the
 //!   two sides with probability `flying_pixel_probability`.
 //!
-//! Not modelled: spatially correlated noise from the matching window, the projector pattern,
-//! material-dependent failures (shiny cans, dark fabric), IR saturation, post-processing filters.
+//! - **D435** ([`SensorModel::d435`], `sim scenes --sensor d435`): baseline 50 mm, stereo
+//!   imagers of 58° vertical FOV (the depth noise follows their focal length), depth aligned to
+//!   the 42.5° colour stream ([`d435_intrinsics`]: fx ≈ 925 px at 1280×720, 617 at 640×480, as
+//!   the ClearGrasp D435 and UOIS frames). Two spatially correlated errors the D435 shows on a
+//!   table at 0.5–1 m, both growing with z² like the disparity noise: a **bend** of the whole
+//!   image (random quadratic terms û², ûv̂, v̂² over the normalised image coordinates, the
+//!   largest coefficient 20–100 % of `bend_mm_at_1m` at 1 m) and a **ripple** (a sum of
+//!   `RIPPLE_WAVES` plane waves of random direction, phase and wavelength in
+//!   `ripple_period_px`, RMS `ripple_mm_at_1m` at 1 m). Their sizes are what the four ClearGrasp
+//!   D435 frames show (`fixtures/cleargrasp_real_d435`): a quadratic fitted to the table's
+//!   distances from its plane has quadratic terms of at most 3–15 mm at 0.7–0.9 m (5–23 mm
+//!   scaled to 1 m), and what is left has a MAD of 2–4 mm at 0.9–1.2 m, of which the white
+//!   disparity noise explains about 2.4 mm.
+//!
+//! Not modelled: the projector pattern, material-dependent failures (shiny cans, dark fabric),
+//! IR saturation, post-processing filters.
 
 use exograsp_core::rng::Rng;
 use exograsp_core::{DepthImage, Intrinsics};
@@ -41,10 +55,19 @@ pub const D415_SUBPIXEL_PX: f64 = 0.08;
 /// horizontal 65° at 16:9, about 50° at 4:3).
 pub const D415_VFOV_DEG: f64 = 40.0;
 
-/// Intrinsics of a D415-like depth stream at `width` × `height`: square pixels, principal point
-/// at the centre, vertical FOV [`D415_VFOV_DEG`]. At 640×480 fx = fy = 659.3946 px (HFOV 51.8°),
-/// at 1280×720 ≈ 989.0 px (HFOV 65.8°), matching the datasheet's 65° × 40° at 16:9.
-pub fn d415_intrinsics(width: u32, height: u32) -> Result<Intrinsics, SimError> {
+/// D435 stereo baseline, mm (Intel D400 series datasheet).
+pub const D435_BASELINE_MM: f64 = 50.0;
+/// D435 stereo imagers' vertical field of view, degrees (datasheet: 87° × 58°).
+pub const D435_STEREO_VFOV_DEG: f64 = 58.0;
+/// D435 colour stream's vertical field of view, degrees (datasheet: 69° × 42°; 42.5° gives the
+/// fx = 921–925 px of real 1280×720 aligned frames).
+pub const D435_COLOUR_VFOV_DEG: f64 = 42.5;
+/// Plane waves of the ripple field.
+pub const RIPPLE_WAVES: usize = 6;
+
+/// Intrinsics of a camera with square pixels, the principal point at the centre and vertical
+/// FOV `vfov_deg`, focal length rounded to 1e-4 px (so that it survives a JSON round trip).
+fn centred_intrinsics(width: u32, height: u32, vfov_deg: f64) -> Result<Intrinsics, SimError> {
     if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
         return Err(invalid(
             "width/height",
@@ -52,9 +75,7 @@ pub fn d415_intrinsics(width: u32, height: u32) -> Result<Intrinsics, SimError> 
             format!("{width}x{height}"),
         ));
     }
-    // Rounded to 1e-4 px, so the value survives a JSON round trip exactly.
-    let f =
-        ((f64::from(height) / 2.0) / (D415_VFOV_DEG.to_radians() / 2.0).tan() * 1e4).round() / 1e4;
+    let f = ((f64::from(height) / 2.0) / (vfov_deg.to_radians() / 2.0).tan() * 1e4).round() / 1e4;
     Ok(Intrinsics {
         width,
         height,
@@ -63,6 +84,20 @@ pub fn d415_intrinsics(width: u32, height: u32) -> Result<Intrinsics, SimError> 
         cx: (f64::from(width) - 1.0) / 2.0,
         cy: (f64::from(height) - 1.0) / 2.0,
     })
+}
+
+/// Intrinsics of a D435 depth stream aligned to its colour stream (what `rs2::align` and most
+/// recordings give) at `width` × `height`: vertical FOV [`D435_COLOUR_VFOV_DEG`], fx ≈ 925.0 px
+/// at 1280×720.
+pub fn d435_intrinsics(width: u32, height: u32) -> Result<Intrinsics, SimError> {
+    centred_intrinsics(width, height, D435_COLOUR_VFOV_DEG)
+}
+
+/// Intrinsics of a D415-like depth stream at `width` × `height`: square pixels, principal point
+/// at the centre, vertical FOV [`D415_VFOV_DEG`]. At 640×480 fx = fy = 659.3946 px (HFOV 51.8°),
+/// at 1280×720 ≈ 989.0 px (HFOV 65.8°), matching the datasheet's 65° × 40° at 16:9.
+pub fn d415_intrinsics(width: u32, height: u32) -> Result<Intrinsics, SimError> {
+    centred_intrinsics(width, height, D415_VFOV_DEG)
 }
 
 /// Parameters of the sensor model (see the module documentation for sources).
@@ -90,6 +125,29 @@ pub struct SensorModel {
     pub min_cos_incidence: f64,
     /// Probability that a discontinuity pixel becomes a flying pixel. Default 0 (off).
     pub flying_pixel_probability: f64,
+    /// Vertical FOV of the stereo imagers, degrees, when they differ from the output stream
+    /// (depth aligned to colour): the disparity noise and the occlusion shadows use their focal
+    /// length at the output's height. `None` (D415): the output's own fx.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stereo_vfov_deg: Option<f64>,
+    /// Largest quadratic coefficient of the bend at 1 m, mm (× (z / 1 m)²; 0 = none; D435 25).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub bend_mm_at_1m: f64,
+    /// RMS of the ripple at 1 m, mm (× (z / 1 m)²; 0 = none; D435 2.5).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub ripple_mm_at_1m: f64,
+    /// Wavelengths of the ripple's waves, px at 640 px of image width (scaled with the width),
+    /// drawn uniformly. D435 40–160.
+    #[serde(skip_serializing_if = "is_zero_range")]
+    pub ripple_period_px: [f64; 2],
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn is_zero_range(v: &[f64; 2]) -> bool {
+    *v == [0.0, 0.0]
 }
 
 impl Default for SensorModel {
@@ -113,6 +171,23 @@ impl SensorModel {
             edge_step_mm: 20.0,
             min_cos_incidence: 0.1,
             flying_pixel_probability: 0.0,
+            stereo_vfov_deg: None,
+            bend_mm_at_1m: 0.0,
+            ripple_mm_at_1m: 0.0,
+            ripple_period_px: [0.0, 0.0],
+        }
+    }
+
+    /// The D435 model (module documentation): the D415's dropouts and shadows, a 50 mm baseline,
+    /// 58° stereo imagers, the bend and the ripple. Use with [`d435_intrinsics`].
+    pub fn d435() -> Self {
+        Self {
+            baseline_mm: D435_BASELINE_MM,
+            stereo_vfov_deg: Some(D435_STEREO_VFOV_DEG),
+            bend_mm_at_1m: 25.0,
+            ripple_mm_at_1m: 2.5,
+            ripple_period_px: [40.0, 160.0],
+            ..Self::d415()
         }
     }
 
@@ -127,6 +202,13 @@ impl SensorModel {
             flying_pixel_probability: 0.0,
             ..Self::d415()
         }
+    }
+
+    /// Focal length of the stereo imagers at an output `height`, px: the output's own when
+    /// `stereo_vfov_deg` is `None` (`fx` of [`d415_intrinsics`]).
+    pub fn stereo_focal_px(&self, height: u32) -> f64 {
+        let vfov = self.stereo_vfov_deg.unwrap_or(D415_VFOV_DEG);
+        (f64::from(height) / 2.0) / (vfov.to_radians() / 2.0).tan()
     }
 
     /// The model's depth RMS error at depth `z_m` for focal length `f_px`, mm:
@@ -177,6 +259,33 @@ impl SensorModel {
         if !(self.edge_step_mm.is_finite() && self.edge_step_mm > 0.0) {
             return Err(invalid("edge_step_mm", "a value > 0 mm", self.edge_step_mm));
         }
+        if let Some(v) = self.stereo_vfov_deg {
+            if !(v.is_finite() && v > 1.0 && v < 170.0) {
+                return Err(invalid(
+                    "stereo_vfov_deg",
+                    "an angle in (1, 170) degrees",
+                    v,
+                ));
+            }
+        }
+        for (name, v) in [
+            ("bend_mm_at_1m", self.bend_mm_at_1m),
+            ("ripple_mm_at_1m", self.ripple_mm_at_1m),
+        ] {
+            if !(v.is_finite() && (0.0..=200.0).contains(&v)) {
+                return Err(invalid(name, "0..200 mm", v));
+            }
+        }
+        let [lo, hi] = self.ripple_period_px;
+        if self.ripple_mm_at_1m > 0.0
+            && !(lo.is_finite() && hi.is_finite() && 2.0 <= lo && lo <= hi)
+        {
+            return Err(invalid(
+                "ripple_period_px",
+                "MIN..MAX with 2 <= MIN <= MAX px",
+                format!("{lo}..{hi}"),
+            ));
+        }
         Ok(())
     }
 
@@ -194,6 +303,13 @@ impl SensorModel {
         let h = ideal.height as usize;
         let f = intr.fx;
         let fb_m = f * self.baseline_mm / 1000.0; // disparity d = f·B/z, px
+                                                  // The stereo imagers' f·B, for the disparity noise (the output's unless they differ).
+        let fbs_m = match self.stereo_vfov_deg {
+            Some(_) => self.stereo_focal_px(ideal.height) * self.baseline_mm / 1000.0,
+            None => fb_m,
+        };
+        let field = (self.bend_mm_at_1m > 0.0 || self.ripple_mm_at_1m > 0.0)
+            .then(|| ErrorField::draw(self, ideal.width, ideal.height, rng));
         let z = &ideal.depth_m;
         let mut data = vec![0u16; w * h];
         let mut out_label = vec![LABEL_NONE; w * h];
@@ -311,14 +427,19 @@ impl SensorModel {
                         }
                     }
                 }
+                let mut biased = false;
+                if let Some(field) = &field {
+                    z_out += field.error_m(u, v, z_out);
+                    biased = true;
+                }
                 if self.subpixel_px > 0.0 {
-                    let d0 = if self.occlusion_shadows && !flying {
+                    let d0 = if self.occlusion_shadows && !flying && !biased && fbs_m == fb_m {
                         disparity[u]
                     } else {
-                        fb_m / z_out
+                        fbs_m / z_out
                     };
                     let d = d0 + self.subpixel_px * normals.next(rng);
-                    z_out = if d > 0.0 { fb_m / d } else { 0.0 };
+                    z_out = if d > 0.0 { fbs_m / d } else { 0.0 };
                 }
                 if z_out >= self.min_range_m && z_out <= self.max_range_m {
                     let q = round_nonnegative(z_out / self.depth_unit_m);
@@ -332,6 +453,66 @@ impl SensorModel {
         }
         let depth = DepthImage::new(ideal.width, ideal.height, self.depth_unit_m, data)?;
         Ok((depth, out_label))
+    }
+}
+
+/// One frame's spatially correlated depth error (the D435's bend and ripple), mm at 1 m.
+struct ErrorField {
+    /// Bend: the coefficients (mm at 1 m) of û, v̂, û², ûv̂, v̂² over the normalised image
+    /// coordinates (û, v̂ ∈ [−1, 1]); the linear ones are 0.
+    bend: [f64; 5],
+    /// Ripple waves: (2π cos θ / λ, 2π sin θ / λ, phase), amplitude `ripple` each.
+    waves: [(f64, f64, f64); RIPPLE_WAVES],
+    ripple: f64,
+    half: (f64, f64),
+}
+
+impl ErrorField {
+    fn draw(model: &SensorModel, width: u32, height: u32, rng: &mut Rng) -> Self {
+        let half = (f64::from(width) / 2.0, f64::from(height) / 2.0);
+        // The quadratic terms û², ûv̂, v̂² (a constant or a tilt is a plane: any plane fit takes
+        // it in), the largest coefficient `bend_mm_at_1m` × 20–100 %.
+        let mut c = [0.0; 3];
+        for ci in &mut c {
+            *ci = 2.0 * rng.unit_f64() - 1.0;
+        }
+        let largest = c.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-9);
+        let amp = model.bend_mm_at_1m * (0.2 + 0.8 * rng.unit_f64()) / largest;
+        let bend = [0.0, 0.0, c[0] * amp, c[1] * amp, c[2] * amp];
+        let scale = f64::from(width) / 640.0;
+        let [lo, hi] = model.ripple_period_px;
+        let mut waves = [(0.0, 0.0, 0.0); RIPPLE_WAVES];
+        for wv in &mut waves {
+            let theta = std::f64::consts::PI * rng.unit_f64();
+            let lambda = scale * (lo + (hi - lo) * rng.unit_f64());
+            let k = std::f64::consts::TAU / lambda.max(1.0);
+            *wv = (
+                k * theta.cos(),
+                k * theta.sin(),
+                std::f64::consts::TAU * rng.unit_f64(),
+            );
+        }
+        Self {
+            bend,
+            waves,
+            ripple: model.ripple_mm_at_1m * (2.0 / RIPPLE_WAVES as f64).sqrt(),
+            half,
+        }
+    }
+
+    /// The error at pixel (u, v) of a surface at `z_m`, m: (z / 1 m)² × (bend + ripple) mm.
+    fn error_m(&self, u: usize, v: usize, z_m: f64) -> f64 {
+        let (uf, vf) = (u as f64, v as f64);
+        let (a, b) = (
+            (uf - self.half.0) / self.half.0,
+            (vf - self.half.1) / self.half.1,
+        );
+        let c = &self.bend;
+        let mut e = c[0] * a + c[1] * b + c[2] * a * a + c[3] * a * b + c[4] * b * b;
+        for &(ku, kv, phase) in &self.waves {
+            e += self.ripple * (ku * uf + kv * vf + phase).cos();
+        }
+        z_m * z_m * e / 1000.0
     }
 }
 

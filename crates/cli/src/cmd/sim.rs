@@ -8,8 +8,8 @@ use anyhow::Context;
 use exograsp_sim::catalogue::{object_by_name, object_set, parse_object_list};
 use exograsp_sim::scene::Range;
 use exograsp_sim::{
-    d415_intrinsics, output, ApproachConfig, ApproachSpec, Layout, LayoutConfig, ObjectSpec,
-    Protocol, ProtocolConfig, SceneConfig, ScenesSpec, SensorModel, SimError,
+    d415_intrinsics, d435_intrinsics, output, ApproachConfig, ApproachSpec, Layout, LayoutConfig,
+    ObjectSpec, Protocol, ProtocolConfig, SceneConfig, ScenesSpec, SensorModel, SimError,
 };
 
 /// Subcommands.
@@ -48,7 +48,8 @@ pub struct Common {
         value_name = "SET"
     )]
     set: String,
-    /// Image width, px (intrinsics of a D415 depth stream with 40° vertical FOV).
+    /// Image width, px (intrinsics of a D415 depth stream with 40° vertical FOV, or with
+    /// `--sensor d435` of a D435 depth stream aligned to its 42.5° colour stream).
     #[arg(long, default_value_t = 640)]
     width: u32,
     /// Image height, px.
@@ -57,6 +58,10 @@ pub struct Common {
     /// Ideal sensor: range limits and 1 mm quantisation only (no noise, dropouts, shadows).
     #[arg(long)]
     no_noise: bool,
+    /// Sensor model: `d415` (the paper's camera) or `d435` (50 mm baseline, depth aligned to
+    /// colour, the D435's bend and ripple on top of the disparity noise; crates/sim/src/sensor.rs).
+    #[arg(long, default_value = "d415", value_name = "d415|d435")]
+    sensor: String,
     /// Add flying pixels at depth edges (probability per edge pixel).
     #[arg(long, value_name = "P")]
     flying_pixels: Option<f64>,
@@ -121,6 +126,10 @@ pub struct ScenesArgs {
     /// drawn uniformly [default: 0..3].
     #[arg(long, value_name = "MM|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
     contact_gap_mm: Option<Range>,
+    /// Distance from the camera to the point it looks at on the table, m: M or MIN..MAX, drawn
+    /// uniformly [default: 0.3..0.9].
+    #[arg(long, value_name = "M|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
+    camera_distance_m: Option<Range>,
 }
 
 /// Parses `--layout`.
@@ -154,6 +163,7 @@ fn scene_error(e: SimError) -> anyhow::Error {
             "max_objects" => Some("--max-objects"),
             "min_objects" => Some("--min-objects"),
             "min_objects/max_objects" => Some("--min-objects/--max-objects"),
+            "camera.distance_m" => Some("--camera-distance-m"),
             _ => None,
         },
         _ => None,
@@ -419,9 +429,22 @@ fn pool(c: &Common) -> anyhow::Result<Vec<&'static ObjectSpec>> {
     })
 }
 
+/// The camera of `--sensor`: its model and its intrinsics at `--width` × `--height`.
+fn camera(c: &Common) -> anyhow::Result<(SensorModel, exograsp_core::Intrinsics)> {
+    let intrinsics = match c.sensor.as_str() {
+        "d415" => d415_intrinsics(c.width, c.height),
+        "d435" => d435_intrinsics(c.width, c.height),
+        other => anyhow::bail!("--sensor: expected d415 or d435, got {other:?}"),
+    }
+    .context("--width/--height")?;
+    Ok((sensor(c)?, intrinsics))
+}
+
 fn sensor(c: &Common) -> anyhow::Result<SensorModel> {
     let mut s = if c.no_noise {
         SensorModel::ideal()
+    } else if c.sensor == "d435" {
+        SensorModel::d435()
     } else {
         SensorModel::d415()
     };
@@ -450,7 +473,7 @@ fn scenes(a: ScenesArgs) -> anyhow::Result<ExitCode> {
     if a.count == 0 {
         anyhow::bail!("--count: expected at least 1 scene, got 0");
     }
-    let scene = SceneConfig {
+    let mut scene = SceneConfig {
         pool: pool(c)?,
         min_objects: a.min_objects,
         max_objects: a.max_objects,
@@ -458,11 +481,14 @@ fn scenes(a: ScenesArgs) -> anyhow::Result<ExitCode> {
         layout: layout_config(&a)?,
         ..SceneConfig::default()
     };
+    if let Some(d) = a.camera_distance_m {
+        scene.camera.distance_m = d;
+    }
     scene.validate().map_err(scene_error)?;
     let spec = ScenesSpec {
         scene,
-        sensor: sensor(c)?,
-        intrinsics: d415_intrinsics(c.width, c.height).context("--width/--height")?,
+        sensor: camera(c)?.0,
+        intrinsics: camera(c)?.1,
         min_visible_px: min_visible_px(c),
         seed: c.seed,
     };
@@ -526,8 +552,8 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
             ..scene
         },
         approach,
-        sensor: sensor(c)?,
-        intrinsics: d415_intrinsics(c.width, c.height).context("--width/--height")?,
+        sensor: camera(c)?.0,
+        intrinsics: camera(c)?.1,
         min_visible_px: min_visible_px(c),
         seed: c.seed,
         approached,

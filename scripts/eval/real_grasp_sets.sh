@@ -3,8 +3,12 @@
 # --from-real`), for `exograsp eval grasp`, split once by scene into development and validation.
 #
 #   scripts/eval/real_grasp_sets.sh [OUT_DIR]          (default target/eval/real_grasp)
-#   exograsp eval grasp OUT_DIR/dev/*                  (tune on these only)
-#   exograsp eval grasp OUT_DIR/val/*                  (the held-out figure)
+#   exograsp eval grasp OUT_DIR/dev/* $(cat OUT_DIR/eval_args)   (tune on these only)
+#   exograsp eval grasp OUT_DIR/val/* $(cat OUT_DIR/eval_args)   (the held-out figure)
+#
+# OUT_DIR/eval_args holds the detector setting the resolution needs: at WIDTHxHEIGHT below
+# 640x480 the decimation is scaled so that the detector sees the point grid it sees at 640x480
+# (`--set cloud.decimation=3` at 320x240).
 #
 # Sources (the capture folders are symlinks under OUT_DIR/captures; nothing is copied into the
 # repository, and the mOSD frames never are — their licence forbids it):
@@ -19,14 +23,21 @@
 #   opaque-replica depth with the transparent objects' mask (each connected piece an object), the
 #   other objects by geometry. Split: development 000000123 and 000000130 (one wooden table),
 #   validation 000000080 and 000000153.
-# Not used: ARC 2017 (objects in a tote, no labels; its background frames would give masks — not
-# built), TUM and the PCL tutorial frames (2-4 m away, or one object on a floor: no tabletop to
+# - ARC 2017 (ARC, default ../shared/data/real/arc2017_mit_princeton, Apache-2.0): the two
+#   parallel-jaw views of a tote with their empty-tote frames, whose difference is the objects'
+#   mask (`exograsp_sim::real::load::background_mask`). One scene: validation only (decided before
+#   any set was made). Its suction frame is left out: the tote is densely filled, the difference
+#   from the empty tote is one connected piece, so it names no object. SKIP_ARC=1 leaves ARC out
+#   (say so with the figures).
+# Not used: TUM and the PCL tutorial frames (2-4 m away, or one object on a floor: no tabletop to
 # reach into).
 #
 # Sets, per split and source: `grasp` for every object of every capture with each seed of SEEDS
-# (default "1 2"); `withdraw`, `pass-by`, `rest` one per capture (`--per-capture 1`) with
+# (default "1 2"), or GRASP_PER_CAPTURE objects per capture (drawn by the seed) when set; `withdraw`, `pass-by`, `rest` one per capture (`--per-capture 1`) with
 # NOGRASP_SEED (default 1; its objects drawn in turn). Each set is generated once (an existing set
 # folder is kept: delete it to regenerate). THREADS (default 2) worker threads per command.
+# WIDTH x HEIGHT (default 640x480) is the wrist camera's image; a 640x480 grasp sequence takes
+# about 17 MB, a 320x240 one 4 MB.
 # Every set's manifest.json lists its captures, the paths drawn and the draws rejected (through an
 # object, blocked line of sight, unseen space).
 set -euo pipefail
@@ -40,14 +51,31 @@ uois="$root/fixtures/uois_lab_tabletop"
 seeds="${SEEDS:-1 2}"
 nograsp_seed="${NOGRASP_SEED:-1}"
 threads="${THREADS:-2}"
+width="${WIDTH:-640}"
+height="${HEIGHT:-480}"
+arc="${ARC:-$root/../shared/data/real/arc2017_mit_princeton}"
+grasp_per_capture="${GRASP_PER_CAPTURE:-}"
 split="$root/scripts/eval/mosd_split.toml"
 
-for d in "$mosd" "$cleargrasp"; do
+if [[ "${SKIP_ARC:-0}" == 1 ]]; then
+  echo "real_grasp_sets.sh: SKIP_ARC=1: the ARC sets are left out" >&2
+  arc=""
+fi
+for d in "$mosd" "$cleargrasp" ${arc:+"$arc"}; do
   if [[ ! -d "$d" ]]; then
-    echo "real_grasp_sets.sh: $d not found (set MOSD / CLEARGRASP to the captures' folders)" >&2
+    echo "real_grasp_sets.sh: $d not found (set MOSD / CLEARGRASP / ARC to the captures' folders)" >&2
     exit 1
   fi
 done
+
+if (( 640 % width != 0 || 480 % height != 0 || 640 / width != 480 / height || 6 * width % 640 != 0 )); then
+  echo "real_grasp_sets.sh: WIDTH x HEIGHT must be 640x480 divided by 1, 2 or 3 (got ${width}x${height})" >&2
+  exit 1
+fi
+decimation=$(( 6 * width / 640 ))
+min_visible=$(( 30 * decimation * decimation ))
+mkdir -p "$out"
+if (( decimation == 6 )); then : > "$out/eval_args"; else echo "--set cloud.decimation=$decimation" > "$out/eval_args"; fi
 
 echo "== build (release)" >&2
 cargo build --release -q -p exograsp --bin exograsp
@@ -83,6 +111,14 @@ done
 for n in 000000080 000000153; do
   link "$caps/cleargrasp_val" "$cleargrasp/$n-opaque-depth-img-mm.png" "$cleargrasp/$n-mask.png" "$cleargrasp/intrinsics.json"
 done
+sources_val="mosd uois cleargrasp"
+if [[ -n "$arc" ]]; then
+  for n in 0 1; do
+    link "$caps/arc_val" "$arc/paralleljaw-input-$n.depth.png" "$arc/paralleljaw-background-$n.depth.png"
+  done
+  link "$caps/arc_val" "$arc/intrinsics.json"
+  sources_val="$sources_val arc"
+fi
 
 # gen HALF SOURCE PROTOCOL SEED [ARGS...]: one set, OUT/HALF/SOURCE_PROTOCOL_sSEED.
 gen() {
@@ -95,13 +131,16 @@ gen() {
   fi
   echo "== $set" >&2
   "$exograsp" sim approach --from-real "$caps/${source}_$half" --source-name "$source" \
-    --protocol "$protocol" --seed "$seed" --threads "$threads" --out "$set" --overwrite "$@"
+    --protocol "$protocol" --seed "$seed" --threads "$threads" --width "$width" --height "$height" \
+    --min-visible-px "$min_visible" --out "$set" --overwrite "$@"
 }
 
 for half in dev val; do
-  for source in mosd uois cleargrasp; do
+  sources="mosd uois cleargrasp"
+  [[ "$half" == val ]] && sources="$sources_val"
+  for source in $sources; do
     for seed in $seeds; do
-      gen "$half" "$source" grasp "$seed"
+      gen "$half" "$source" grasp "$seed" ${grasp_per_capture:+--per-capture "$grasp_per_capture"}
     done
     for protocol in withdraw pass-by rest; do
       gen "$half" "$source" "$protocol" "$nograsp_seed" --per-capture 1

@@ -269,8 +269,10 @@ pub struct RealArgs {
     from_real: Option<PathBuf>,
     /// Label convention of the captures: mosd (0 none, 1-9 table, 10·id + part), sim (the
     /// simulator's), instance (a per-pixel instance PNG, 0 = none), mask (a binary mask: each
-    /// connected piece an object), none (objects found by geometry on the support plane), or
-    /// auto (by the files and values; see `exograsp_sim::real::load`).
+    /// connected piece an object, the others found by geometry), foreground (a binary mask of
+    /// every object; also what a frame differs from its empty-scene frame beside it, ARC's
+    /// `…-background-N`), none (objects found by geometry on the support plane), or auto (by the
+    /// files and values; see `exograsp_sim::real::load`).
     #[arg(
         long,
         value_name = "CONVENTION",

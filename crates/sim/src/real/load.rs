@@ -10,7 +10,8 @@
 //!
 //! A frame with an empty-scene frame beside it ([`background_of`]: ARC 2017's `…-input-N` and
 //! `…-background-N`) gets a mask of what stands where the empty scene had nothing
-//! ([`background_mask`]); the empty-scene frames are not captures themselves.
+//! ([`background_mask`], read as [`Convention::Foreground`]: every object is in it); the
+//! empty-scene frames are not captures themselves.
 //!
 //! The convention, unless given: `sim` when `NAME_gt.json` is beside the frame; `mask` when the
 //! image has one non-zero value; `mosd` when every label is 0, 1–9 or ≥ 20 and some is ≥ 20;
@@ -201,7 +202,8 @@ pub fn background_of(file: &Path) -> Option<PathBuf> {
 
 /// The objects of a frame against its empty scene: 1 where the frame has depth nearer than the
 /// background's by more than [`BACKGROUND_STEP_M`] plus 1 % of the depth (something stands
-/// there that the empty scene did not have), 0 elsewhere — a mask ([`Convention::Mask`]).
+/// there that the empty scene did not have), 0 elsewhere — a mask of every object
+/// ([`Convention::Foreground`]).
 pub fn background_mask(
     depth: &exograsp_core::DepthImage,
     background: &exograsp_core::DepthImage,
@@ -239,7 +241,8 @@ fn load_one(
     entry.mask_invalid(&mut depth);
     let name = frame_name(file);
     let gt_path = file.with_file_name(format!("{name}_gt.json"));
-    if options.labels.is_none() && matches!(options.convention, None | Some(Convention::Mask)) {
+    if options.labels.is_none() && matches!(options.convention, None | Some(Convention::Foreground))
+    {
         if let Some(bg) = background_of(file) {
             let mut background = read_depth(&bg, unit)?;
             entry.mask_invalid(&mut background);
@@ -255,7 +258,7 @@ fn load_one(
                 labels: Some(background_mask(&depth, &background)),
                 depth,
                 intrinsics: entry.intrinsics,
-                convention: Convention::Mask,
+                convention: Convention::Foreground,
                 sim_names: Vec::new(),
             });
         }
@@ -366,7 +369,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         // Depth in 0.1 mm (ARC's unit): a floor at 0.8 m, a 6 cm high object in the frame.
         let (w, h) = (96u32, 72u32);
-        let floor = vec![8000u16; (w * h) as usize];
+        // Something of the empty scene itself (a block standing in the bin) is in both.
+        let mut floor = vec![8000u16; (w * h) as usize];
+        for v in 40..60 {
+            for u in 8..28 {
+                floor[v * w as usize + u] = 7400;
+            }
+        }
         let mut frame = floor.clone();
         for v in 30..50 {
             for u in 40..60 {
@@ -394,11 +403,16 @@ mod tests {
         let c = &caps[0];
         assert_eq!(
             (c.name.as_str(), c.convention),
-            ("bin-input-0", Convention::Mask)
+            ("bin-input-0", Convention::Foreground)
         );
         assert_eq!(c.depth.depth_unit_m, 1e-4);
         let mask = c.labels.as_ref().unwrap();
         assert_eq!(mask.iter().filter(|&&m| m == 1).count(), 400);
+        // The mask names every object: the floor is table, the empty scene's block is not looked
+        // for as an object (`mask` would take it by geometry).
+        let cap = crate::real::capture::Capture::build(c, 1).unwrap();
+        assert_eq!(cap.objects.len(), 1, "{:?}", cap.objects.len());
+        assert_eq!(cap.objects[0].name, "bin-input-0-m1");
     }
 
     #[test]

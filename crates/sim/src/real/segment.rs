@@ -56,6 +56,10 @@ pub enum Convention {
     Instance,
     /// A binary mask of (some of) the objects.
     Mask,
+    /// A binary mask of every object: what a frame has that its empty scene had not
+    /// ([`crate::real::load::background_mask`]). Each connected piece is an object; no other
+    /// object is looked for, the other pixels are table or background.
+    Foreground,
     /// No labels.
     None,
 }
@@ -68,6 +72,7 @@ impl Convention {
             Convention::Sim => "sim",
             Convention::Instance => "instance",
             Convention::Mask => "mask",
+            Convention::Foreground => "foreground",
             Convention::None => "none",
         }
     }
@@ -86,11 +91,18 @@ impl std::str::FromStr for Convention {
             Convention::Sim,
             Convention::Instance,
             Convention::Mask,
+            Convention::Foreground,
             Convention::None,
         ]
         .into_iter()
         .find(|c| c.name() == s.trim().to_ascii_lowercase())
-        .ok_or_else(|| invalid("labels", "one of mosd, sim, instance, mask, none", s))
+        .ok_or_else(|| {
+            invalid(
+                "labels",
+                "one of mosd, sim, instance, mask, foreground, none",
+                s,
+            )
+        })
     }
 }
 
@@ -168,7 +180,9 @@ pub fn segment(
             .collect();
         support_plane(depth, intr, &free, rng)?
     };
-    if !convention.complete() {
+    if convention == Convention::Foreground {
+        mark_table(depth, intr, &plane, &mut labels);
+    } else if !convention.complete() {
         classify_free(
             depth,
             intr,
@@ -219,7 +233,9 @@ fn convert(
         match convention {
             Convention::Mosd => (v >= 20).then_some(v / 10),
             Convention::Sim => (v >= LABEL_OBJECT0).then(|| v - LABEL_OBJECT0),
-            Convention::Instance | Convention::Mask => (v != 0).then_some(v),
+            Convention::Instance | Convention::Mask | Convention::Foreground => {
+                (v != 0).then_some(v)
+            }
             Convention::None => None,
         }
     };
@@ -233,7 +249,7 @@ fn convert(
         }
     };
     let mut labels = vec![LABEL_NONE; n];
-    if convention == Convention::Mask {
+    if matches!(convention, Convention::Mask | Convention::Foreground) {
         return Ok(mask_pieces(depth, intr, raw, prefix));
     }
     let mut keys: Vec<u16> = raw.iter().filter_map(|&v| key(v)).collect();
@@ -479,8 +495,8 @@ fn refit(pts: &[Vec3]) -> Option<([f64; 3], f64)> {
     Some((nrm, d))
 }
 
-/// Labels the pixels no label claims: on the plane → table; pieces standing on it → objects
-/// (appended after the labelled ones); the rest → background.
+/// Labels the pixels no label claims: on the plane → table ([`mark_table`]); pieces standing on
+/// it → objects (appended after the labelled ones); the rest → background.
 fn classify_free(
     depth: &DepthImage,
     intr: &Intrinsics,
@@ -490,24 +506,10 @@ fn classify_free(
     sources: &mut Vec<&'static str>,
     prefix: &str,
 ) {
+    let above = mark_table(depth, intr, plane, labels);
     let n = labels.len();
     let (nrm, d) = *plane;
     let height = |p: Vec3| dot(nrm, p) + d;
-    let mut above = vec![false; n];
-    for i in 0..n {
-        if labels[i] != LABEL_BACKGROUND {
-            continue;
-        }
-        let Some(p) = pixel_point(depth, intr, i) else {
-            continue;
-        };
-        let h = height(p);
-        if h.abs() <= plane_tolerance_m(p[2]) {
-            labels[i] = LABEL_TABLE;
-        } else if h > MIN_HEIGHT_M {
-            above[i] = true;
-        }
-    }
     let (e1, e2) = plane_axes(nrm);
     let flat = |p: Vec3| [dot(p, e1), dot(p, e2)];
     let table_hull = crate::real::capture::convex_hull(
@@ -551,6 +553,35 @@ fn classify_free(
         names.push(format!("{prefix}-g{}", names.len() + 1));
         sources.push("geometry");
     }
+}
+
+/// Labels the unclaimed (background) pixels on the plane as table; returns which of the others
+/// stand more than [`MIN_HEIGHT_M`] above it.
+fn mark_table(
+    depth: &DepthImage,
+    intr: &Intrinsics,
+    plane: &([f64; 3], f64),
+    labels: &mut [u16],
+) -> Vec<bool> {
+    let n = labels.len();
+    let (nrm, d) = *plane;
+    let height = |p: Vec3| dot(nrm, p) + d;
+    let mut above = vec![false; n];
+    for i in 0..n {
+        if labels[i] != LABEL_BACKGROUND {
+            continue;
+        }
+        let Some(p) = pixel_point(depth, intr, i) else {
+            continue;
+        };
+        let h = height(p);
+        if h.abs() <= plane_tolerance_m(p[2]) {
+            labels[i] = LABEL_TABLE;
+        } else if h > MIN_HEIGHT_M {
+            above[i] = true;
+        }
+    }
+    above
 }
 
 /// Two unit vectors spanning the plane of normal `nrm`.

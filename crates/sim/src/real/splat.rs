@@ -588,6 +588,49 @@ mod tests {
         );
     }
 
+    /// The committed real captures, back-projected and rendered from their own camera with
+    /// their own intrinsics: the depth of every pixel that had depth comes back within the
+    /// D415 model's noise at that depth (the splat of the pixel's own point lies in its tangent
+    /// plane; a neighbour's differs by the surface's curvature and the capture's own noise),
+    /// and the label with it (measured: 99.994–100 % within 3 σ, rms 0.00–0.06 σ).
+    #[test]
+    fn real_captures_rendered_from_their_own_pose_reproduce_their_depth() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures");
+        let sensor = SensorModel::d415();
+        for file in [
+            "uois_lab_tabletop/image_0000_depth.png",
+            "uois_lab_tabletop/image_0006_depth.png",
+            "cleargrasp_real_d435/000000130-opaque-depth-img-mm.png",
+        ] {
+            let input = crate::real::load_captures(&root.join(file), &Default::default())
+                .unwrap()
+                .remove(0);
+            let cap = Capture::build(&input, 1).unwrap();
+            let intr = input.intrinsics;
+            let f = render(&cap, &cap.world_from_capture, &intr, None);
+            let (mut n, mut within, mut labelled, mut sum2) = (0usize, 0usize, 0usize, 0.0);
+            for (i, &raw) in input.depth.data.iter().enumerate() {
+                if raw == 0 || cap.labels[i] == LABEL_NONE {
+                    continue;
+                }
+                let z = f64::from(raw) * input.depth.depth_unit_m;
+                let sigma_m = sensor.depth_rms_mm(z, intr.fx) * 1e-3;
+                let err_m = f.depth_m[i] - z;
+                n += 1;
+                within += usize::from(err_m.abs() <= 3.0 * sigma_m);
+                labelled += usize::from(f.label[i] == cap.labels[i]);
+                sum2 += (err_m / sigma_m).powi(2).min(100.0);
+            }
+            let (within, labelled) = (within as f64 / n as f64, labelled as f64 / n as f64);
+            let rms = (sum2 / n as f64).sqrt();
+            assert!(n > 100_000, "{file}: {n} pixels");
+            assert!(
+                within > 0.999 && labelled > 0.999 && rms < 0.2,
+                "{file}: {within} within 3 σ, {labelled} labelled alike, rms {rms} σ over {n}"
+            );
+        }
+    }
+
     #[test]
     fn nearer_splats_hide_farther_ones() {
         let input = synthetic_capture();

@@ -14,7 +14,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Parser;
 use exograsp_core::{Detector, NoClock};
-use exograsp_runtime::detect::{load_config, load_frame};
+use exograsp_runtime::detect::load_frame;
+use exograsp_runtime::DetectorSources;
 
 #[derive(Parser)]
 #[command(about = "Per-frame time of Detector::detect on folders of depth frames")]
@@ -48,7 +49,13 @@ fn nearest_rank(sorted: &[f64], q: f64) -> f64 {
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     anyhow::ensure!(a.repeat >= 1, "--repeat: expected at least 1");
-    let cfg = load_config(None, a.preset.as_deref(), &a.set)?;
+    let cfg = DetectorSources {
+        preset: a.preset.clone(),
+        file: None,
+        settings: a.set.clone(),
+    }
+    .resolve()?
+    .config;
     let mut sets = Vec::new();
     println!(
         "{:<40} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9}",

@@ -42,7 +42,10 @@ fn detection(z_mm: f64) -> Detection {
 
 #[divan::bench]
 fn step_vision_frame(bencher: divan::Bencher) {
-    let mut c = Controller::new(ControllerConfig::default()).unwrap();
+    // The paper's per-frame rule (eq. 14); the intent rule has its own bench (`intent`).
+    let mut cfg = ControllerConfig::default();
+    cfg.vision.target_rule = exograsp_control::vision::VisionTargetRule::Eq14;
+    let mut c = Controller::new(cfg).unwrap();
     let arm = Inputs {
         commands: UserCommands {
             arm: true,

@@ -31,8 +31,8 @@
 //!
 //! With the defaults (3 of 5) one noisy frame neither arms nor cancels.
 //!
-//! The above is target rule `eq14` ([`VisionConfig::target_rule`], the default and the paper's
-//! reading). Target rule `intent` departs from the paper: clusters are tracked across frames
+//! The above is target rule `eq14` ([`VisionConfig::target_rule`], the paper's reading). Target
+//! rule `intent`, the default, departs from the paper: clusters are tracked across frames
 //! ([`crate::track`]) and the target is the object the hand is closing on over time
 //! ([`crate::intent`]). With it, per frame ([`VisionMode::observe`], then
 //! [`VisionMode::decide`]):
@@ -80,10 +80,10 @@ pub enum VisionTargetRule {
     /// `"eq14"`: the paper's rule, faithfully — each frame's eq. 14 target
     /// ([`exograsp_core::Detection::target`]) with the frame-count hysteresis and centroid-jump
     /// test described above. The tracker still runs, only to report the target's track id.
-    #[default]
     #[serde(rename = "eq14")]
     Eq14,
-    /// `"intent"` (departs from the paper): the object the hand is closing on over time
+    /// `"intent"` (the default; departs from the paper, measured better than eq. 14 on the
+    /// whole grasp protocol): the object the hand is closing on over time
     /// ([`crate::intent`]) on tracked clusters ([`crate::track`]); the lock follows the track
     /// id, a pending grasp is cancelled on withdraw, pass-by or loss beyond the contact range,
     /// the close starts after the delay only once the hand is at the object or still closing on
@@ -91,6 +91,7 @@ pub enum VisionTargetRule {
     /// within τ + hysteresis near the optical axis (see the module documentation). A still hand
     /// never arms (`intent.min_approach_mm`); a hand that stops short of the commit range waits,
     /// Armed (set `intent.commit_range_mm` high to close after the delay wherever the hand is).
+    #[default]
     #[serde(rename = "intent")]
     Intent,
 }
@@ -152,7 +153,7 @@ pub struct VisionConfig {
     /// object, mm. Default 100 mm (3 m/s at 30 fps, faster than a reaching hand). Target rule
     /// `eq14` only.
     pub jump_mm: f64,
-    /// Target rule: `"eq14"` (default, the paper) or `"intent"` (departs from the paper); see
+    /// Target rule: `"intent"` (default; departs from the paper) or `"eq14"` (the paper); see
     /// [`VisionTargetRule`].
     pub target_rule: VisionTargetRule,
     /// Cluster tracker (both rules: with `eq14` only for the logged track id).
@@ -172,7 +173,7 @@ impl Default for VisionConfig {
             cancel_frames: 3,
             hysteresis_mm: 50.0,
             jump_mm: 100.0,
-            target_rule: VisionTargetRule::Eq14,
+            target_rule: VisionTargetRule::default(),
             tracker: TrackerConfig::default(),
             intent: IntentConfig::default(),
         }
@@ -1573,7 +1574,10 @@ mod tests {
 
         #[test]
         fn eq14_reports_the_track_of_its_target() {
-            let mut mode = VisionMode::new(VisionConfig::default());
+            let mut mode = VisionMode::new(VisionConfig {
+                target_rule: VisionTargetRule::Eq14,
+                ..VisionConfig::default()
+            });
             let mut cycle = GraspCycle::new(0.0);
             let mut events = Vec::new();
             let mut ids = Vec::new();
@@ -1619,7 +1623,15 @@ mod tests {
             assert_eq!(cfg.tracker.gate_mm, 50.0);
             assert!(cfg.validate("vision").is_ok());
             let eq14: VisionConfig = toml::from_str("target_rule = \"eq14\"\n").unwrap();
-            assert_eq!(eq14, VisionConfig::default());
+            assert_eq!(
+                eq14,
+                VisionConfig {
+                    target_rule: VisionTargetRule::Eq14,
+                    ..VisionConfig::default()
+                }
+            );
+            let intent: VisionConfig = toml::from_str("target_rule = \"intent\"\n").unwrap();
+            assert_eq!(intent, VisionConfig::default(), "intent is the default");
             assert!(toml::from_str::<VisionConfig>("target_rule = \"nearest\"\n").is_err());
             for (key, bad) in [
                 ("window_s", "0.0"),

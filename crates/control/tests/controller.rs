@@ -61,6 +61,15 @@ fn detection(z_mm: Option<f64>) -> Detection {
     }
 }
 
+/// The defaults with the paper's per-frame target rule (eq. 14): the rigs feed one synthetic
+/// cluster whose depth the test sets, which the default `intent` rule, needing an approach
+/// over tracked frames, would not lock on.
+fn eq14_config() -> ControllerConfig {
+    let mut cfg = ControllerConfig::default();
+    cfg.vision.target_rule = exograsp_control::vision::VisionTargetRule::Eq14;
+    cfg
+}
+
 /// A controller, a simulated glove and every input the test can script.
 struct Rig {
     ctrl: Controller,
@@ -117,7 +126,7 @@ impl Rig {
     }
 
     fn vision() -> Self {
-        let mut cfg = ControllerConfig::default();
+        let mut cfg = eq14_config();
         cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
         Self::new(cfg)
     }
@@ -287,7 +296,7 @@ fn closed_loop_one_close_after_the_delay_contact_hold_release() {
 
 #[test]
 fn hold_time_releases_automatically() {
-    let mut cfg = ControllerConfig::default();
+    let mut cfg = eq14_config();
     cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
     cfg.cycle.hold_time_s = Some(2.0);
     let mut r = Rig::new(cfg);
@@ -660,7 +669,7 @@ proptest! {
              any::<bool>(), any::<bool>(), 0u8..20, any::<bool>()),
             1..400)
     ) {
-        let mut cfg = ControllerConfig::default();
+        let mut cfg = eq14_config();
         cfg.vision.delay_s = 0.05;
         let mut c = Controller::new(cfg).unwrap();
         let mut glove = GloveSim::new(GloveSimConfig::default());
@@ -1137,7 +1146,7 @@ fn fault_injection_matrix_every_fault_in_every_phase() {
 /// never after a fault.
 #[test]
 fn start_armed_waits_for_a_healthy_system_and_never_rearms() {
-    let mut cfg = ControllerConfig::default();
+    let mut cfg = eq14_config();
     cfg.vision.tau = TauModel::Fixed { tau_mm: 400.0 };
     cfg.start_armed = true;
     let mut r = Rig::new(cfg);

@@ -18,7 +18,7 @@ use pyo3::types::PyDict;
 use exograsp_runtime::detect::WallClock;
 
 use crate::convert::{json_to_py, py_to_toml};
-use crate::errors::{err, from_anyhow, from_error, invalid, Kind};
+use crate::errors::{err, from_anyhow, from_error, invalid, resolve_detector, Kind};
 use crate::intrinsics::PyIntrinsics;
 
 /// The detector presets (the CLI's `--preset`): ``[(name, [overrides as --set KEY=VALUE])]``.
@@ -343,11 +343,7 @@ impl PyDetector {
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let (file, set) = config_overrides(config, preset, overrides)?;
-        let cfg =
-            exograsp_runtime::detect::load_config_named(file.as_deref(), preset, &set, &|_| {
-                "override"
-            })
-            .map_err(|e| from_anyhow(&e))?;
+        let cfg = resolve_detector(file, preset, set)?;
         let detector = Detector::new(cfg.clone()).map_err(from_error)?;
         Ok(Self {
             state: Mutex::new(State {

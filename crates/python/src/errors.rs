@@ -64,3 +64,33 @@ pub fn from_anyhow(e: &anyhow::Error) -> PyErr {
 pub fn from_error<E: std::error::Error + Send + Sync + 'static>(e: E) -> PyErr {
     from_anyhow(&anyhow::Error::new(e))
 }
+
+/// The detector configuration from a file and keyword overrides: the runtime's resolution (the
+/// CLI's `--preset` / `--config` / `--set`), its errors worded for the Python arguments (`preset`,
+/// `config`, the overrides).
+pub fn resolve_detector(
+    file: Option<std::path::PathBuf>,
+    preset: Option<&str>,
+    overrides: Vec<String>,
+) -> PyResult<exograsp_core::DetectConfig> {
+    use exograsp_runtime::config::ConfigError;
+    let sources = exograsp_runtime::DetectorSources {
+        preset: preset.map(str::to_string),
+        file,
+        settings: overrides,
+    };
+    sources.resolve().map(|r| r.config).map_err(|e| match e {
+        ConfigError::Setting {
+            setting, message, ..
+        } => invalid(format!("override {setting}: {message}")),
+        ConfigError::UnknownPreset { name, expected } => invalid(format!(
+            "preset: unknown preset `{name}`; expected one of: {expected}"
+        )),
+        ConfigError::PresetSetting {
+            preset,
+            setting,
+            message,
+        } => invalid(format!("preset {preset} ({setting}): {message}")),
+        other => from_error(other),
+    })
+}

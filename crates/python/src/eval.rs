@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 
 use crate::convert::json_to_py;
 use crate::detector::config_overrides;
-use crate::errors::{from_anyhow, from_error, invalid};
+use crate::errors::{from_anyhow, from_error, invalid, resolve_detector};
 
 /// Target accuracy (eq. 14 target IoU ≥ ``iou``), plane IoU, instance recall, over-/under-
 /// segmentation and timing over labelled sets (folders of ``NAME_depth.png`` +
@@ -61,9 +61,7 @@ fn accuracy(
         }
     }
     let (file, set) = config_overrides(config, preset, overrides)?;
-    let cfg =
-        exograsp_runtime::detect::load_config_named(file.as_deref(), preset, &set, &|_| "override")
-            .map_err(|e| from_anyhow(&e))?;
+    let cfg = resolve_detector(file, preset, set.clone())?;
     let score = ScoreConfig {
         iou_threshold: iou,
         coverage,

@@ -285,7 +285,7 @@ def test_bad_parameters_name_the_key(tmp_path):
         exograsp.Detector(preset="fast")
     with pytest.raises(ValueError, match="parameter `prosac.tau_mm`: expected a bool, int, float, str or list, got set"):
         exograsp.Detector({"prosac.tau_mm": {8}})
-    with pytest.raises(exograsp.NotFoundError, match="reading config .*missing.toml"):
+    with pytest.raises(exograsp.NotFoundError, match="missing.toml: cannot read the detector configuration"):
         exograsp.Detector(config=tmp_path / "missing.toml")
     with pytest.raises(FileNotFoundError):
         exograsp.Detector(config=tmp_path / "missing.toml")

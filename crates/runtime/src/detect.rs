@@ -1,13 +1,12 @@
-//! `exograsp detect` as a library: the detector configuration from `--preset` / `--config` / `--set`, one
-//! frame file with its intrinsics, and the documented JSON object of a frame's detection (the
-//! README's "Output of `exograsp detect`"). The CLI and the Python bindings share these, so a
-//! frame gives the same JSON line whichever of them ran it.
+//! `exograsp detect` as a library: one frame file with its intrinsics, and the documented JSON
+//! object of a frame's detection (the README's "Output of `exograsp detect`"); the detector
+//! configuration is [`crate::config::DetectorSources::resolve`]. The CLI and the Python bindings
+//! share these, so a frame gives the same JSON line whichever of them ran it.
 
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::Context;
-use exograsp_core::{Clock, ColorImage, DepthImage, DetectConfig, Detection, Intrinsics};
+use exograsp_core::{Clock, ColorImage, DepthImage, Detection, Intrinsics};
 use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, IntrinsicsFile};
 use exograsp_io::read_depth_with_info;
 use exograsp_io::source::ColorMode;
@@ -28,76 +27,6 @@ impl Clock for WallClock {
     fn now_ns(&mut self) -> u64 {
         self.0.elapsed().as_nanos() as u64
     }
-}
-
-/// Reads the detector configuration: the `--preset` (if any), the `--config` file (if any),
-/// then the `--set` overrides.
-pub fn load_config(
-    config: Option<&Path>,
-    preset: Option<&str>,
-    set: &[String],
-) -> anyhow::Result<DetectConfig> {
-    load_config_named(config, preset, set, &|_| "--set")
-}
-
-/// [`load_config`] with overrides from several flags: `flag_of(i)` names the flag override `i`
-/// came from (`--set`, `--sweep`), for the error message. A preset's settings come first; a
-/// file's keys override them (the preset is applied as overrides of the file's keys it does not
-/// give).
-pub fn load_config_named(
-    config: Option<&Path>,
-    preset: Option<&str>,
-    overrides: &[String],
-    flag_of: &dyn Fn(usize) -> &'static str,
-) -> anyhow::Result<DetectConfig> {
-    let text = match config {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
-        }
-        None => String::new(),
-    };
-    let preset_overrides: &[&str] = match preset {
-        Some(name) => {
-            DetectConfig::preset_overrides(name).map_err(|e| anyhow::anyhow!("--preset: {e}"))?
-        }
-        None => &[],
-    };
-    if preset_overrides.is_empty() {
-        return load_config_text(config, &text, overrides, flag_of);
-    }
-    // The file's own keys win over the preset's.
-    let given = DetectConfig::given_keys(&text, &[]).unwrap_or_default();
-    let mut all: Vec<String> = preset_overrides
-        .iter()
-        .filter(|o| !given.iter().any(|k| o.starts_with(&format!("{k}="))))
-        .map(|o| o.to_string())
-        .collect();
-    let n_preset = all.len();
-    all.extend(overrides.iter().cloned());
-    let flag = move |i: usize| {
-        if i < n_preset {
-            "--preset"
-        } else {
-            flag_of(i - n_preset)
-        }
-    };
-    load_config_text(config, &text, &all, &flag)
-}
-
-fn load_config_text(
-    config: Option<&Path>,
-    text: &str,
-    overrides: &[String],
-    flag_of: &dyn Fn(usize) -> &'static str,
-) -> anyhow::Result<DetectConfig> {
-    DetectConfig::from_toml_with_overrides_at(text, overrides).map_err(|e| {
-        match (e.index, config) {
-            // An override's error is about that flag, not the file.
-            (Some(i), _) => anyhow::anyhow!("{} {}: {}", flag_of(i), overrides[i], e.message),
-            (None, Some(p)) => anyhow::anyhow!("{}: {}", p.display(), e.message),
-            (None, None) => anyhow::anyhow!("{}", e.message),
-        }
-    })
 }
 
 /// The detection of one frame as the documented JSON object; `frame` names it (a path or a
@@ -240,14 +169,6 @@ pub fn render_error(e: &anyhow::Error) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn an_override_error_names_its_flag() {
-        let e = load_config(None, None, &["prosac.tau_mm=-1".into()]).unwrap_err();
-        assert!(e.to_string().starts_with("--set prosac.tau_mm=-1: "), "{e}");
-        let e = load_config_named(None, None, &["nope=1".into()], &|_| "--sweep").unwrap_err();
-        assert!(e.to_string().starts_with("--sweep nope=1: "), "{e}");
-    }
 
     #[test]
     fn an_error_line_has_frame_status_and_reason() {

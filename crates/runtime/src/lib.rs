@@ -36,6 +36,8 @@
 #![deny(missing_docs)]
 
 pub mod actuator;
+pub mod config;
+pub mod demo;
 pub mod detect;
 pub mod inbox;
 pub mod inject;
@@ -57,12 +59,15 @@ use exograsp_core::{Clock, DetectConfig, Detection, Detector};
 use serde_json::{json, Value};
 
 use actuator::{Actuator, ActuatorSpec, Reading, Released, DEFAULT_OBJECT_EXTENT_MM};
+pub use config::{ConfigError, ConfigSources, DetectorSources, RunConfig};
 use inbox::{Delivered, Inbox, InboxStats, ThreadInbox, VirtualInbox};
 use source::SourceSpec;
 use stats::{Stats, Summary};
 use timeline::{StepView, Timeline};
 
-/// Everything a run needs, typed and checked by [`RunOptions::validate`].
+/// Everything a run needs, typed and checked by [`RunOptions::validate`]. The detector and
+/// controller configuration come from [`RunConfig::resolve`] ([`RunOptions::from_config`]); the
+/// default is the product's defaults.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     /// The controller (mode, delay, cycle, supervisor).
@@ -98,9 +103,17 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
+        Self::from_config(RunConfig::default())
+    }
+}
+
+impl RunOptions {
+    /// The options of a run with `config` (resolved by [`RunConfig::resolve`]) and the defaults
+    /// of everything else: no source, the simulated glove, 100 ticks per second in real time.
+    pub fn from_config(config: RunConfig) -> Self {
         Self {
-            controller: ControllerConfig::default(),
-            detect: DetectConfig::default(),
+            controller: config.controller,
+            detect: config.detect,
             source: None,
             fps: None,
             loop_source: false,
@@ -445,6 +458,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             "time": if options.virtual_time { "virtual" } else { "real" },
             "tick_hz": options.tick_hz,
             "control": options.controller,
+            "detect": options.detect,
         }))?;
         let player = options
             .script

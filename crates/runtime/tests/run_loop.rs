@@ -1,34 +1,14 @@
 //! The run loop as a library: a closed-loop grasp on a simulated approach, built from typed
 //! options, without the CLI.
 
-use exograsp_control::{ControllerConfig, ModeKind};
-use exograsp_runtime::source::{SimSpec, SourceSpec};
-use exograsp_runtime::{run, EndReason, Outcome, Requests, RunOptions, Sinks};
+use exograsp_control::vision::VisionTargetRule;
+use exograsp_control::ModeKind;
+use exograsp_runtime::{demo, run, EndReason, Outcome, Requests, RunOptions, Sinks};
 
-/// The demo's settings: banana, seed 6, 320×240 at decimation 3, 5 s dwell, 2 s hold.
+/// The demo's run (`exograsp demo`: banana, seed 6, the whole grasp protocol at 320×240,
+/// decimation 3, a 6 s hold, armed from the start, the product's defaults otherwise).
 fn demo_options() -> RunOptions {
-    let mut detect = exograsp_core::DetectConfig::default();
-    detect.cloud.decimation = 3;
-    let mut controller = ControllerConfig {
-        start_armed: true,
-        ..ControllerConfig::default()
-    };
-    controller.cycle.hold_time_s = Some(2.0);
-    RunOptions {
-        source: Some(SourceSpec::Sim(SimSpec {
-            seed: 6,
-            width: 320,
-            height: 240,
-            dwell_s: 5.0,
-            min_target_px: exograsp_sim::min_target_px(&detect),
-            ..SimSpec::default()
-        })),
-        controller,
-        detect,
-        virtual_time: true,
-        tail_s: 0.0,
-        ..RunOptions::default()
-    }
+    demo::demo_options(demo::DEMO_OBJECT, demo::DEMO_SEED, false).unwrap()
 }
 
 /// Runs `options` to the end; the outcome (or the error) and the timeline lines.
@@ -54,7 +34,7 @@ fn a_simulated_approach_is_grasped_held_and_released() {
     assert_eq!(outcome.closes, 1);
     assert!(!outcome.faulted);
     assert!(outcome.released.as_ref().unwrap().open);
-    assert_eq!(outcome.summary.frames_processed, 150);
+    assert_eq!(outcome.summary.frames_processed, 152);
     let text = lines.join("\n");
     for step in [
         "target locked",
@@ -64,6 +44,21 @@ fn a_simulated_approach_is_grasped_held_and_released() {
     ] {
         assert!(text.contains(step), "no `{step}` in\n{text}");
     }
+}
+
+#[test]
+fn the_library_defaults_are_the_products() {
+    // What `exograsp run` runs without options: the target rule `intent`, as the demo.
+    let options = RunOptions::default();
+    assert_eq!(
+        options.controller.vision.target_rule,
+        VisionTargetRule::Intent
+    );
+    assert_eq!(
+        options.controller.vision,
+        demo_options().controller.vision,
+        "the demo changes no vision-mode setting"
+    );
 }
 
 #[test]

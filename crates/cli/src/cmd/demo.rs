@@ -4,19 +4,16 @@
 //! (finishes in seconds; the same timeline every run). Prints a short timeline: approach, target
 //! locked, delay, closing, holding, release.
 //!
-//! It is `exograsp run` with fixed settings:
-//! `exograsp run --source 'sim:approach:banana?protocol=grasp&seed=6&size=320x240'
-//!  --set cloud.decimation=3 --hold-s 6 --fast` (decimation 3 at 320×240 keeps the point density
-//! of the default 6 at 640×480; the target rule is the default, `intent`).
+//! It is `exograsp run` with fixed settings (`exograsp_runtime::demo`, shared with the run
+//! loop's tests): `exograsp run --source 'sim:approach:banana?protocol=grasp&seed=6&size=320x240'
+//!  --set cloud.decimation=3 --hold-s 6 --arm --fast` (decimation 3 at 320×240 keeps the point
+//! density of the default 6 at 640×480; the target rule is the default, `intent`).
 
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use exograsp_control::ControllerConfig;
-use exograsp_runtime::actuator::ActuatorSpec;
-use exograsp_runtime::source::{SimSpec, SourceSpec};
-use exograsp_runtime::{Requests, RunOptions};
+use exograsp_runtime::Requests;
 
 use super::run::Prepared;
 
@@ -42,41 +39,13 @@ pub struct Args {
     pub rerun: crate::viz::RerunArgs,
 }
 
-/// The demo's default seed: a scene where the approached banana becomes the eq. 14 target
-/// during the approach.
-pub const DEMO_SEED: u64 = 6;
+pub use exograsp_runtime::demo::DEMO_SEED;
 
-/// The run the demo makes: the README's fixed settings, typed.
+/// The run the demo makes: the fixed settings of `exograsp_runtime::demo`.
 fn prepared(a: &Args) -> anyhow::Result<Prepared> {
     a.rerun.check_available()?;
-    let mut detect = exograsp_core::DetectConfig::default();
-    detect.cloud.decimation = 3;
-    let sim = SimSpec {
-        object: a.object.clone(),
-        seed: a.seed,
-        fps: 10.0,
-        width: 320,
-        height: 240,
-        min_target_px: exograsp_sim::min_target_px(&detect),
-        protocol: exograsp_sim::Protocol::Grasp,
-        ..SimSpec::default()
-    };
-    let mut controller = ControllerConfig {
-        start_armed: true,
-        ..super::run::controller_config(None, None)?
-    };
-    // The wearer holds 3 s, lifts and pronates (~1 s), holds palm-down; the system releases.
-    controller.cycle.hold_time_s = Some(6.0);
-    let options = RunOptions {
-        controller,
-        detect,
-        source: Some(SourceSpec::Sim(sim)),
-        fps: Some(10.0),
-        actuator: ActuatorSpec::Sim(Default::default()),
-        virtual_time: !a.real_time,
-        tail_s: 0.0,
-        ..RunOptions::default()
-    };
+    let options = exograsp_runtime::demo::demo_options(&a.object, a.seed, a.real_time)
+        .map_err(|e| super::config::word(e, &|_| "--set"))?;
     options.validate()?;
     Ok(Prepared {
         options,

@@ -13,11 +13,10 @@ use exograsp_core::{ColorImage, DepthImage, DetectConfig, Detector, Intrinsics};
 use exograsp_io::intrinsics::IntrinsicsFile;
 use exograsp_io::source::Frame;
 use exograsp_io::{read_intrinsics, Overwrite};
-// The configuration, frame loading and JSON line live in the runtime library (shared with the
-// Python bindings).
+// The frame loading and JSON line live in the runtime library (shared with the Python
+// bindings).
 pub use exograsp_runtime::detect::{
-    detection_json, error_json, load_config, load_config_named, load_frame, load_frame_with_color,
-    WallClock,
+    detection_json, error_json, load_frame, load_frame_with_color, WallClock,
 };
 use serde_json::Value;
 
@@ -27,16 +26,8 @@ use crate::viz::{open_detect, DetectViz, RerunArgs};
 /// on files (`detect`, `render`).
 #[derive(clap::Args)]
 pub struct FrameOptions {
-    /// Parameters (TOML, the sections of `DetectConfig`); missing keys keep their defaults.
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override one parameter, e.g. `--set prosac.tau_mm=8` (repeatable; applied after --config).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Start from a named configuration: `paper` (Algorithm 1 as written) or `default`;
-    /// --config and --set apply on top of it.
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
+    #[command(flatten)]
+    pub detector: super::config::DetectorArgs,
     /// Intrinsics JSON (RealSense, Open3D or the project's shared form). Without it,
     /// `NAME.json` or `intrinsics.json` beside each frame is used.
     #[arg(long, value_name = "FILE")]
@@ -56,7 +47,7 @@ impl FrameOptions {
                 "--depth-unit: expected metres per depth unit (> 0), got {u}"
             );
         }
-        load_config(self.config.as_deref(), self.preset.as_deref(), &self.set)
+        self.detector.resolve()
     }
 
     /// The `--intrinsics` file, if one was given.

@@ -19,6 +19,8 @@ use exograsp_io::{read_intrinsics, write_atomic, Overwrite};
 use exograsp_runtime::detect::WallClock;
 use serde_json::{json, Value};
 
+use super::config::{resolve_run, word, ControllerArgs, DetectorArgs};
+
 /// Subcommands.
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -41,26 +43,10 @@ pub struct GraspArgs {
     /// Approach sets (`exograsp sim approach --out DIR`) or sequence directories.
     #[arg(value_name = "SET", required = true)]
     pub sets: Vec<PathBuf>,
-    /// Detector parameters (TOML, the sections of DetectConfig).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override one detector parameter (repeatable; after --config).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
-    /// `default`; --config and --set apply on top of it.
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
-    /// Controller parameters (TOML, as for `exograsp run --control`).
-    #[arg(long, value_name = "FILE")]
-    pub control: Option<PathBuf>,
-    /// The vision mode's target rule, as for `exograsp run` (default `intent`).
-    #[arg(long, value_enum, value_name = "RULE")]
-    pub target_rule: Option<crate::cmd::run::TargetRule>,
-    /// The system releases after holding this long, s (default: at the end of each sequence,
-    /// whose last phase is the protocol's release).
-    #[arg(long, value_name = "S")]
-    pub hold_s: Option<f64>,
+    #[command(flatten)]
+    pub detector: DetectorArgs,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     /// A close is on the true object nearest the locked centroid within this distance, mm.
     #[arg(long, default_value_t = 100.0, value_name = "MM")]
     pub identity_gate_mm: f64,
@@ -87,16 +73,8 @@ pub struct Common {
     /// both or neither fit).
     #[arg(long, default_value = "auto", value_name = "sim|mosd|auto")]
     pub labels: LabelsOption,
-    /// Detector parameters (TOML, the sections of DetectConfig).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override one parameter, e.g. `--set prosac.tau_mm=8` (repeatable; after --config).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
-    /// `default`; --config and --set apply on top of it.
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
+    #[command(flatten)]
+    pub detector: DetectorArgs,
     /// Evaluate once per value: `--sweep prosac.tau_mm=6,8,10` (repeatable: every combination).
     #[arg(long = "sweep", value_name = "KEY=V1,V2,...")]
     pub sweep: Vec<String>,
@@ -193,35 +171,27 @@ fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
             p.display()
         );
     }
-    if let Some(h) = a.hold_s {
-        anyhow::ensure!(
-            h.is_finite() && h > 0.0,
-            "--hold-s: expected a number of seconds > 0, got {h}"
-        );
-    }
     anyhow::ensure!(
         a.identity_gate_mm.is_finite() && a.identity_gate_mm > 0.0,
         "--identity-gate-mm: expected a distance > 0, got {}",
         a.identity_gate_mm
     );
-    let detect = crate::cmd::detect::load_config(a.config.as_deref(), a.preset.as_deref(), &a.set)?;
-    let mut controller = crate::cmd::run::controller_config(a.control.as_deref(), a.target_rule)?;
-    // Unattended: armed as soon as the system is healthy, released by the hold time.
-    controller.start_armed = true;
-    if a.hold_s.is_some() {
-        controller.cycle.hold_time_s = a.hold_s;
-    }
+    // The configuration `run` resolves from the same flags; unattended: armed as soon as the
+    // system is healthy, released by the hold time or at the end of the sequence.
+    let config = resolve_run(
+        &a.detector,
+        &a.controller,
+        exograsp_control::ModeKind::Vision,
+        true,
+        "eval grasp",
+    )?;
     let dirs = sequence_dirs(&a.sets)?;
     let threads = a.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
     anyhow::ensure!(threads >= 1, "--threads: expected at least 1");
     let cfg = GraspEvalConfig {
-        run: exograsp_runtime::RunOptions {
-            controller,
-            detect,
-            ..Default::default()
-        },
+        run: exograsp_runtime::RunOptions::from_config(config),
         identity_gate_mm: a.identity_gate_mm,
     };
     let t0 = Instant::now();
@@ -234,13 +204,10 @@ fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
         t0.elapsed().as_secs_f64(),
         threads
     ));
-    emit_to(
-        a.json.as_deref(),
-        a.overwrite,
-        &a.format,
-        &serde_json::to_value(&report)?,
-        &table,
-    )?;
+    // The report says what it scored: the configuration the runs were made with.
+    let mut value = serde_json::to_value(&report)?;
+    value["config"] = json!({"detect": cfg.run.detect, "controller": cfg.run.controller});
+    emit_to(a.json.as_deref(), a.overwrite, &a.format, &value, &table)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -253,12 +220,12 @@ struct Setting {
 /// The configurations to run: the product of every `--sweep`, each after `--set`.
 fn settings(c: &Common) -> anyhow::Result<Vec<Setting>> {
     let mut out = vec![Setting {
-        label: if c.set.is_empty() {
+        label: if c.detector.set.is_empty() {
             "defaults".into()
         } else {
-            c.set.join(" ")
+            c.detector.set.join(" ")
         },
-        overrides: c.set.clone(),
+        overrides: c.detector.set.clone(),
     }];
     let mut swept = false;
     for s in &c.sweep {
@@ -276,7 +243,7 @@ fn settings(c: &Common) -> anyhow::Result<Vec<Setting>> {
                 let assign = format!("{}={v}", key.trim());
                 let mut overrides = base.overrides.clone();
                 overrides.push(assign.clone());
-                let label = if swept || !c.set.is_empty() {
+                let label = if swept || !c.detector.set.is_empty() {
                     format!("{} {assign}", base.label)
                 } else {
                     assign
@@ -292,14 +259,14 @@ fn settings(c: &Common) -> anyhow::Result<Vec<Setting>> {
 
 fn detector(c: &Common, overrides: &[String]) -> anyhow::Result<(DetectConfig, Detector)> {
     // A setting's overrides are the `--set` ones, then one per `--sweep`.
-    let n_set = c.set.len();
+    let n_set = c.detector.set.len();
     let flag_of = move |i: usize| if i < n_set { "--set" } else { "--sweep" };
-    let cfg = crate::cmd::detect::load_config_named(
-        c.config.as_deref(),
-        c.preset.as_deref(),
-        overrides,
-        &flag_of,
-    )?;
+    let cfg = c
+        .detector
+        .sources_with(overrides)
+        .resolve()
+        .map_err(|e| word(e, &flag_of))?
+        .config;
     let det = Detector::new(cfg.clone())?;
     Ok((cfg, det))
 }
@@ -468,13 +435,13 @@ fn accuracy_predicted(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
         "--sweep: not with --predicted-labels (the labels do not depend on detector parameters)"
     );
     // The detector configuration sets the target rule and the candidate threshold only.
-    let (cfg, _) = detector(c, &c.set)?;
+    let (cfg, _) = detector(c, &c.detector.set)?;
     let score = score_config(c)?;
     let opts = load_options(c)?;
-    let label = if c.set.is_empty() {
+    let label = if c.detector.set.is_empty() {
         "defaults".to_string()
     } else {
-        c.set.join(" ")
+        c.detector.set.join(" ")
     };
     let mut table = String::new();
     let mut reports = Vec::new();
@@ -499,7 +466,7 @@ fn accuracy_predicted(a: AccuracyArgs) -> anyhow::Result<ExitCode> {
         table.push('\n');
         reports.push((dir.display().to_string(), conv.name(), r));
     }
-    let overrides = c.set.clone();
+    let overrides = c.detector.set.clone();
     let mut report = exograsp_eval::report::accuracy_json(
         &score,
         &[exograsp_eval::report::AccuracyRun {

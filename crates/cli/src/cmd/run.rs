@@ -33,11 +33,12 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use exograsp_control::script::Script;
-use exograsp_control::{ControllerConfig, ModeKind};
+use exograsp_control::ModeKind;
 use exograsp_runtime::actuator::ActuatorSpec;
 use exograsp_runtime::source::{parse_size, SimSpec, SourceSpec};
 use exograsp_runtime::{check_positive, EndReason, Outcome, Requests, RunLoop, RunOptions, Sinks};
 
+use super::config::{resolve_run, ControllerArgs, DetectorArgs};
 use crate::viz::{RerunArgs, RunViz};
 
 /// Control mode on the command line.
@@ -49,54 +50,6 @@ pub enum Mode {
     Force,
     /// Push-button (scripted with --script).
     Button,
-}
-
-/// The vision mode's target rule on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TargetRule {
-    /// The paper's eq. 14: each frame's target nearest the camera / optical axis.
-    Eq14,
-    /// The object the hand is closing on over time (tracked clusters; departs from the paper).
-    Intent,
-}
-
-/// The controller configuration of `--control FILE` (defaults without one), with the target
-/// rule: `--target-rule` if given, else the file's `vision.target_rule`, else `intent` (the
-/// run loop's default: measured better than eq. 14 on the whole protocol, README). Both given
-/// is an error naming both.
-pub(crate) fn controller_config(
-    control: Option<&std::path::Path>,
-    rule: Option<TargetRule>,
-) -> anyhow::Result<ControllerConfig> {
-    let (mut cfg, file_sets_rule) = match control {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading --control {}", p.display()))?;
-            let cfg = ControllerConfig::from_toml_str(&text)
-                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
-            let doc: toml::Table = toml::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
-            let sets = doc
-                .get("vision")
-                .and_then(|v| v.as_table())
-                .is_some_and(|t| t.contains_key("target_rule"));
-            anyhow::ensure!(
-                !(sets && rule.is_some()),
-                "--target-rule and vision.target_rule (--control {}) both choose the target \
-                 rule; give it in one place",
-                p.display()
-            );
-            (cfg, sets)
-        }
-        None => (ControllerConfig::default(), false),
-    };
-    if !file_sets_rule {
-        cfg.vision.target_rule = match rule.unwrap_or(TargetRule::Intent) {
-            TargetRule::Eq14 => exograsp_control::vision::VisionTargetRule::Eq14,
-            TargetRule::Intent => exograsp_control::vision::VisionTargetRule::Intent,
-        };
-    }
-    Ok(cfg)
 }
 
 /// Arguments of `exograsp run`.
@@ -117,25 +70,10 @@ pub struct Args {
     /// the pty printed by `exograsp virtual-mcu`).
     #[arg(long, value_name = "ACT", default_value = "sim")]
     pub actuator: String,
-    /// Detector parameters (TOML, the sections of DetectConfig, as for `exograsp detect`).
-    #[arg(long, value_name = "FILE")]
-    pub config: Option<PathBuf>,
-    /// Override one detector parameter, e.g. `--set cloud.decimation=3` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Start from a named detector configuration: `paper` (Algorithm 1 as written) or
-    /// `default`; --config and --set apply on top of it.
-    #[arg(long, value_name = "NAME")]
-    pub preset: Option<String>,
-    /// Controller parameters (TOML, the sections of ControllerConfig: vision, cycle, servo,
-    /// supervisor, …).
-    #[arg(long, value_name = "FILE")]
-    pub control: Option<PathBuf>,
-    /// The vision mode's target rule: `intent` (default: the object the hand is closing on,
-    /// tracked over time) or `eq14` (the paper's per-frame rule); `vision.target_rule` in
-    /// --control sets it too.
-    #[arg(long, value_enum, value_name = "RULE")]
-    pub target_rule: Option<TargetRule>,
+    #[command(flatten)]
+    pub detector: DetectorArgs,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     /// Scripted inputs (CSV `time_s,event[,value]`: grasp_button, release_button, fsr_adc,
     /// force_n, estop, arm, disarm, release).
     #[arg(long, value_name = "FILE")]
@@ -165,10 +103,6 @@ pub struct Args {
     /// Stop after this many seconds of loop time.
     #[arg(long, value_name = "S")]
     pub duration_s: Option<f64>,
-    /// Release automatically after holding this long, s (default: hold until a release button,
-    /// a release command or the end of the run).
-    #[arg(long, value_name = "S")]
-    pub hold_s: Option<f64>,
     /// Arm as soon as the system is healthy (a valid frame in the vision mode, a live actuator
     /// heartbeat, the FSR in range), for unattended runs. Default: start disarmed; arm with `a`
     /// on stdin (--stdin) or a script `arm` line.
@@ -218,72 +152,6 @@ pub struct Args {
     pub quiet: bool,
 }
 
-/// The run loop's vision mode has its own τ model (`vision.tau` in `--control`, adaptive by
-/// default); a τ or gate the user gives for eq. 15 in the detector's configuration
-/// (`--set control.tau_mm=…`, `[control]` in `--config`) applies to it too: a fixed τ. Given in
-/// both places it is an error rather than one of them silently ignored. `control.v` (the servo
-/// command `detect` reports) has no counterpart in the loop, which closes the glove at
-/// `cycle.close_velocity_per_s`: a note says so. Other modes have no τ: nothing to do.
-fn apply_control_law(
-    controller: &mut ControllerConfig,
-    detect: &exograsp_core::DetectConfig,
-    a: &Args,
-) -> anyhow::Result<()> {
-    if a.mode != Mode::Vision {
-        return Ok(());
-    }
-    let text = match &a.config {
-        Some(p) => {
-            std::fs::read_to_string(p).with_context(|| format!("reading config {}", p.display()))?
-        }
-        None => String::new(),
-    };
-    // The file and the overrides were checked by `load_config`: this cannot fail on them.
-    let keys: Vec<String> = exograsp_core::DetectConfig::given_keys(&text, &a.set)
-        .map_err(|e| anyhow::anyhow!("{}", e.message))?
-        .into_iter()
-        .filter_map(|k| k.strip_prefix("control.").map(str::to_string))
-        .collect();
-    if keys.is_empty() {
-        return Ok(());
-    }
-    if keys.iter().any(|k| k == "v") {
-        eprintln!(
-            "exograsp run: note: control.v is the servo command `exograsp detect` reports for \
-             eq. 15; the run loop closes the glove at cycle.close_velocity_per_s (a --control \
-             setting)"
-        );
-    }
-    if let Some(p) = &a.control {
-        let text = std::fs::read_to_string(p)
-            .with_context(|| format!("reading --control {}", p.display()))?;
-        let doc: toml::Table =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("--control {}: {e}", p.display()))?;
-        let vision = doc.get("vision").and_then(|v| v.as_table());
-        for (core_key, vision_key, what) in [
-            ("tau_mm", "tau", "trigger distance τ"),
-            ("gate", "gate", "distance gate"),
-        ] {
-            anyhow::ensure!(
-                !(keys.iter().any(|k| k == core_key)
-                    && vision.is_some_and(|t| t.contains_key(vision_key))),
-                "control.{core_key} (detector configuration) and vision.{vision_key} (--control \
-                 {}) both set the vision mode's {what}; give it in one place",
-                p.display(),
-            );
-        }
-    }
-    if keys.iter().any(|k| k == "tau_mm") {
-        controller.vision.tau = exograsp_control::tau::TauModel::Fixed {
-            tau_mm: detect.control.tau_mm,
-        };
-    }
-    if keys.iter().any(|k| k == "gate") {
-        controller.vision.gate = detect.control.gate;
-    }
-    Ok(())
-}
-
 /// Everything `run` and `demo` need, validated, before anything moves.
 pub(crate) struct Prepared {
     pub options: RunOptions,
@@ -292,21 +160,14 @@ pub(crate) struct Prepared {
 
 /// Parses and validates the arguments (files read, configurations checked).
 pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
-    check_positive("--hold-s", a.hold_s)?;
     check_positive("--depth-unit", a.depth_unit)?;
     a.rerun.check_available()?;
-    let detect = super::detect::load_config(a.config.as_deref(), a.preset.as_deref(), &a.set)?;
-    let mut controller = controller_config(a.control.as_deref(), a.target_rule)?;
-    apply_control_law(&mut controller, &detect, a)?;
-    controller.mode = match a.mode {
+    let mode = match a.mode {
         Mode::Vision => ModeKind::Vision,
         Mode::Force => ModeKind::Force,
         Mode::Button => ModeKind::Button,
     };
-    controller.start_armed = a.arm;
-    if a.hold_s.is_some() {
-        controller.cycle.hold_time_s = a.hold_s;
-    }
+    let config = resolve_run(&a.detector, &a.controller, mode, a.arm, "run")?;
     let script = match &a.script {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -327,7 +188,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         width,
         height,
         dwell_s: a.sim_dwell_s,
-        min_target_px: exograsp_sim::min_target_px(&detect),
+        min_target_px: exograsp_sim::min_target_px(&config.detect),
         ..SimSpec::default()
     };
     let source = match &a.source {
@@ -337,8 +198,6 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         None => None,
     };
     let options = RunOptions {
-        controller,
-        detect,
         source,
         fps: a.fps,
         loop_source: a.loop_source,
@@ -356,6 +215,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
             .map(|i| exograsp_runtime::inject::Injection::parse(i))
             .collect::<Result<_, _>>()
             .map_err(anyhow::Error::msg)?,
+        ..RunOptions::from_config(config)
     };
     options.validate()?;
     Ok(Prepared {

@@ -136,6 +136,23 @@ fn every_flag_shared_by_run_and_eval_grasp_resolves_alike() {
         let report = eval_grasp(&set, args);
         let log = run_log(&seq, &dir.path().join("run.jsonl"), args);
         let start = log.iter().find(|r| r["type"] == "start").unwrap();
+        // What eval grasp scored is what run did: its locks, closes and faults.
+        let s = &report["sequences"][0];
+        assert_eq!(
+            s["locks"],
+            transitions(&log, "armed").len(),
+            "{args:?}: {s}"
+        );
+        assert_eq!(
+            s["closes"],
+            transitions(&log, "closing").len(),
+            "{args:?}: {s}"
+        );
+        assert_eq!(
+            s["faults"],
+            serde_json::json!(faults(&log)),
+            "{args:?}: {s}"
+        );
         (
             report["config"].clone(),
             serde_json::json!({"detect": start["detect"], "controller": start["control"]}),
@@ -165,6 +182,15 @@ fn true_distance_at(seq: &Path, records: &[Value], t: f64) -> f64 {
     gt["sequence"]["camera_to_object_mm"].as_f64().unwrap()
 }
 
+/// The faults the run's log records, in order.
+fn faults(records: &[Value]) -> Vec<&Value> {
+    records
+        .iter()
+        .filter(|r| r["type"] == "event" && r["event"]["event"] == "fault")
+        .map(|r| &r["event"]["fault"])
+        .collect()
+}
+
 /// The times of the mode transitions into `to`.
 fn transitions(records: &[Value], to: &str) -> Vec<f64> {
     records
@@ -187,13 +213,8 @@ fn both(set: &Path, log: &Path, args: &[&str]) -> (Value, Vec<Value>) {
             "{r}"
         );
     }
-    let faults: Vec<&Value> = records
-        .iter()
-        .filter(|r| r["type"] == "event" && r["event"]["event"] == "fault")
-        .map(|r| &r["event"]["fault"])
-        .collect();
     let s = scored["sequences"][0].clone();
-    assert_eq!(serde_json::json!(faults), s["faults"]);
+    assert_eq!(serde_json::json!(faults(&records)), s["faults"]);
     (s, records)
 }
 

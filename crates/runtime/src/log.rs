@@ -4,7 +4,7 @@
 //!
 //! | type | when | fields |
 //! |---|---|---|
-//! | `start` | first line | `source`, `actuator`, `mode`, `time` (`virtual`/`real`), `tick_hz`, `control` (the controller configuration) |
+//! | `start` | first line | `source`, `actuator`, `mode`, `time` (`virtual`/`real`), `tick_hz`, `control` (the controller configuration), `detect` (the detector configuration) |
 //! | `frame` | every processed frame | `time_s`, `frame`, `status`, `target_track_id`, `target_cluster_id`, `target_centroid_mm` (camera frame, mm; the controller's target — eq. 14's or the intent rule's lock — else the detector's eq. 14 target), `target_locked`, `target_distance_mm`, `tau_mm`, `phase`, `supervisor`, `command`, `closure`, `force_n`, `latency_ms`, `truth` (simulator only) |
 //! | `event` | every controller event | `time_s`, `frame`, `phase`, `supervisor`, `command`, `target_distance_mm`, `event` (the event with its reason) |
 //! | `inject` | an injected fault starts (`--inject`) | `time_s`, `until_s`, `kind` |

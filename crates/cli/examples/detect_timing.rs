@@ -40,10 +40,9 @@ struct Args {
     dirs: Vec<PathBuf>,
 }
 
-/// The q-quantile by the nearest-rank method of sorted values.
+/// The q-quantile by the nearest-rank method of sorted values (NaN when there are none).
 fn nearest_rank(sorted: &[f64], q: f64) -> f64 {
-    let rank = (q * sorted.len() as f64).ceil() as usize;
-    sorted[rank.clamp(1, sorted.len()) - 1]
+    exograsp_core::quantiles::percentile_sorted(sorted, q).unwrap_or(f64::NAN)
 }
 
 fn main() -> anyhow::Result<()> {

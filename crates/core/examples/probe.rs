@@ -1,15 +1,20 @@
 //! Development probe: runs the detector on 16-bit PNG depth frames and prints a summary line per
 //! frame; with `--labels DIR`, writes a false-colour label PNG per frame for inspection.
 //! (The product's command is `exograsp detect`; this stays dependency-free of the I/O crate.)
+#![allow(clippy::unwrap_used)] // A development probe: a panic is its error report.
 
 use std::time::Instant;
 
 use exograsp_core::{Clock, DepthImage, DetectConfig, Detector, Intrinsics};
 
+/// The wall clock of this dependency-free probe (the product's is `exograsp_io::clock::WallClock`).
 struct Wall(Instant);
 impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
+    fn now_ns(&self) -> u64 {
         self.0.elapsed().as_nanos() as u64
+    }
+    fn sleep(&mut self, d: std::time::Duration) {
+        std::thread::sleep(d);
     }
 }
 

@@ -21,6 +21,7 @@
 // Numeric kernels index several parallel arrays with one counter; iterator zips read worse.
 #![allow(clippy::needless_range_loop)]
 
+pub mod clock;
 pub mod cloud;
 pub mod config;
 pub mod dbscan;

@@ -16,21 +16,7 @@ use crate::surface::SupportSurface;
 use crate::target::{control_state, select_target_weighted};
 use crate::{LABEL_CLUSTER0, LABEL_NOISE, LABEL_NONE, LABEL_PLANE};
 
-/// A monotonic clock supplied by the caller (the core reads no clock of its own).
-pub trait Clock {
-    /// Nanoseconds since an arbitrary origin.
-    fn now_ns(&mut self) -> u64;
-}
-
-/// A clock that always reads 0 (timings come out as 0).
-#[derive(Debug, Default, Clone, Copy)]
-pub struct NoClock;
-
-impl Clock for NoClock {
-    fn now_ns(&mut self) -> u64 {
-        0
-    }
-}
+pub use crate::clock::{Clock, NoClock};
 
 /// Runs Algorithm 1 frame after frame, reusing its buffers.
 #[derive(Debug)]
@@ -83,8 +69,7 @@ fn near_quantile(depths: &mut [f32]) -> f64 {
     if depths.is_empty() {
         return 0.0;
     }
-    let n = depths.len();
-    let rank = ((crate::scene::NEAR_SURFACE_QUANTILE * n as f64).ceil() as usize).clamp(1, n);
+    let rank = crate::quantiles::nearest_rank(crate::scene::NEAR_SURFACE_QUANTILE, depths.len());
     let (_, v, _) = depths.select_nth_unstable_by(rank - 1, f32::total_cmp);
     f64::from(*v)
 }

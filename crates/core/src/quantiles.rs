@@ -1,18 +1,36 @@
-//! Nearest-rank percentiles of a batch and, in constant memory, of a stream: the latency
-//! summaries of the run loop and of the nodes.
+//! The project's one percentile definition, of a batch and, in constant memory, of a stream.
+//!
+//! **Definition (nearest rank).** The `p`-quantile (`p` in 0..=1, clamped) of `n` values is the
+//! `⌈p·n⌉`-th smallest, the rank clamped to `1..=n`: always one of the values, never an
+//! interpolation between two. The median of an even count is therefore the lower of the two
+//! middle values (of 1, 2, 3, 4 it is 2), `p = 0` is the minimum and `p = 1` the maximum. This is
+//! method 1 of Hyndman & Fan (1996) (`inverted_cdf` in NumPy ≥ 1.22, `type = 1` in R).
+//!
+//! Every reported percentile and median uses it: the run loop's and the nodes' latency
+//! summaries ([`Quantiles`]), the evaluation's timing figures and distance spreads, the link
+//! probe's round trips, the codec measurements, the near surface of a cluster
+//! (`Cluster::near_mm`) and the shading range of the rendered depth images. All of them find
+//! the rank with [`nearest_rank`].
 
-/// Nearest-rank percentile `p` (0..=1) of unsorted values; `None` if empty.
+/// The 1-based rank of the nearest-rank `p`-quantile of `n` values: `⌈p·n⌉` clamped to
+/// `1..=n` (`p` clamped to 0..=1; a NaN `p` counts as 0). `n` must be > 0.
+pub fn nearest_rank(p: f64, n: usize) -> usize {
+    let p = if p.is_nan() { 0.0 } else { p.clamp(0.0, 1.0) };
+    ((p * n as f64).ceil() as usize).clamp(1, n.max(1))
+}
+
+/// The nearest-rank percentile `p` (0..=1) of values sorted in ascending order; `None` if
+/// empty. The values are not checked: sort them (e.g. with `f64::total_cmp`) first.
+pub fn percentile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
+    (!sorted.is_empty()).then(|| sorted[nearest_rank(p, sorted.len()) - 1])
+}
+
+/// The nearest-rank percentile `p` (0..=1) of unsorted values, non-finite ones left out;
+/// `None` if no finite value remains.
 pub fn percentile(values: &[f64], p: f64) -> Option<f64> {
-    if values.is_empty() {
-        return None;
-    }
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return None;
-    }
     v.sort_by(f64::total_cmp);
-    let rank = (p.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
-    Some(v[rank.clamp(1, v.len()) - 1])
+    percentile_sorted(&v, p)
 }
 
 /// Smallest value a [`Quantiles`] tells apart, ms (1 µs); smaller values count as this.
@@ -74,7 +92,7 @@ impl Quantiles {
         if self.n == 0 {
             return None;
         }
-        let rank = ((p.clamp(0.0, 1.0) * self.n as f64).ceil() as u64).clamp(1, self.n);
+        let rank = nearest_rank(p, usize::try_from(self.n).unwrap_or(usize::MAX)) as u64;
         if rank == self.n {
             return Some(self.max);
         }
@@ -107,6 +125,28 @@ mod tests {
         assert_eq!(percentile(&v, 0.0), Some(1.0));
         assert_eq!(percentile(&[], 0.5), None);
         assert_eq!(percentile(&[3.0], 0.99), Some(3.0));
+        // The median of an even count is the lower middle value, not their mean.
+        assert_eq!(percentile(&[4.0, 1.0, 3.0, 2.0], 0.5), Some(2.0));
+        assert_eq!(percentile(&[f64::NAN, 2.0, f64::INFINITY], 0.5), Some(2.0));
+        assert_eq!(percentile(&[f64::NAN], 0.5), None);
+        assert_eq!(
+            percentile_sorted(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.95),
+            Some(5.0)
+        );
+        assert_eq!(percentile_sorted(&[], 0.5), None);
+    }
+
+    #[test]
+    fn ranks_at_the_edges() {
+        assert_eq!(nearest_rank(0.0, 10), 1);
+        assert_eq!(nearest_rank(0.1, 10), 1);
+        assert_eq!(nearest_rank(0.1000001, 10), 2);
+        assert_eq!(nearest_rank(0.5, 4), 2);
+        assert_eq!(nearest_rank(0.5, 5), 3);
+        assert_eq!(nearest_rank(1.0, 10), 10);
+        assert_eq!(nearest_rank(2.0, 10), 10);
+        assert_eq!(nearest_rank(-1.0, 10), 1);
+        assert_eq!(nearest_rank(f64::NAN, 10), 1);
     }
 
     proptest::proptest! {

@@ -3,6 +3,7 @@
 
 use std::collections::BTreeMap;
 
+use exograsp_core::quantiles::percentile;
 use exograsp_core::{StageTimes, Status};
 use serde::{Deserialize, Serialize};
 
@@ -80,17 +81,6 @@ pub fn sample_sd(x: &[f64]) -> Option<f64> {
         return Some(0.0);
     }
     Some((x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (x.len() - 1) as f64).sqrt())
-}
-
-/// The `q`-quantile (0–1) by the nearest-rank method (`None` when empty).
-pub fn quantile(x: &[f64], q: f64) -> Option<f64> {
-    if x.is_empty() {
-        return None;
-    }
-    let mut v = x.to_vec();
-    v.sort_by(f64::total_cmp);
-    let rank = (q.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize;
-    Some(v[rank.clamp(1, v.len()) - 1])
 }
 
 fn ratio(a: usize, b: usize) -> Option<f64> {
@@ -197,7 +187,8 @@ pub struct Timing {
     pub mean_ms: Option<f64>,
     /// Median of the total.
     pub median_ms: Option<f64>,
-    /// 95th percentile of the total.
+    /// 95th percentile of the total (nearest rank, as every percentile:
+    /// [`exograsp_core::quantiles`]).
     pub p95_ms: Option<f64>,
     /// Largest total.
     pub max_ms: Option<f64>,
@@ -466,8 +457,8 @@ pub fn accuracy_report(records: &[FrameRecord]) -> AccuracyReport {
             .collect(),
         timing: Timing {
             mean_ms: mean(&totals),
-            median_ms: quantile(&totals, 0.5),
-            p95_ms: quantile(&totals, 0.95),
+            median_ms: percentile(&totals, 0.5),
+            p95_ms: percentile(&totals, 0.95),
             max_ms: totals.iter().copied().max_by(f64::total_cmp),
             mean_stage_ms: StageTimes {
                 cloud: div(stage_sum.cloud),
@@ -654,8 +645,5 @@ mod tests {
         assert_eq!(mean(&[]), None);
         assert_eq!(sample_sd(&[3.0]), Some(0.0));
         assert!((sample_sd(&[1.0, 2.0, 3.0, 4.0]).unwrap() - (5.0f64 / 3.0).sqrt()).abs() < 1e-12);
-        assert_eq!(quantile(&[5.0, 1.0, 3.0, 2.0, 4.0], 0.5), Some(3.0));
-        assert_eq!(quantile(&[5.0, 1.0, 3.0, 2.0, 4.0], 0.95), Some(5.0));
-        assert_eq!(quantile(&[], 0.5), None);
     }
 }

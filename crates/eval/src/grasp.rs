@@ -26,6 +26,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use exograsp_core::quantiles::percentile_sorted;
 use exograsp_runtime::log::Records;
 use exograsp_runtime::source::SourceSpec;
 use exograsp_runtime::{RunLoop, RunOptions, Sinks};
@@ -593,13 +594,14 @@ fn mm(x: Option<f64>) -> String {
     x.map_or_else(|| "-".into(), |v| format!("{v:.0}"))
 }
 
-/// Median and range of some values, `median [min–max]` (`-` when there are none).
+/// Median (nearest rank, [`exograsp_core::quantiles`]: the lower middle value of an even count)
+/// and range of some values, `median [min–max]` (`-` when there are none).
 fn spread(mut v: Vec<f64>) -> String {
-    if v.is_empty() {
-        return "-".into();
-    }
     v.sort_by(f64::total_cmp);
-    format!("{:.0} [{:.0}-{:.0}]", v[v.len() / 2], v[0], v[v.len() - 1])
+    match (percentile_sorted(&v, 0.5), v.first(), v.last()) {
+        (Some(median), Some(min), Some(max)) => format!("{median:.0} [{min:.0}-{max:.0}]"),
+        _ => "-".into(),
+    }
 }
 
 impl GraspReport {

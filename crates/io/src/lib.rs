@@ -6,6 +6,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`clock`] | [`clock::WallClock`]: the monotonic wall clock, the one real [`exograsp_core::Clock`] |
 //! | [`color`] | colour images registered to depth: read 8-bit RGB from PNG / JPEG, find it beside a depth frame, resample, write PNG |
 //! | [`depth`] | depth images M_t(u, v): read 16-bit PNG / `.npy`, write 16-bit PNG |
 //! | [`npy`] | the `.npy` decoder (v1–v3, 2-D, `<u2` / `<f4` / `<f8`) |
@@ -22,6 +23,7 @@
 #![deny(missing_docs)]
 
 mod atomic;
+pub mod clock;
 pub mod color;
 pub mod depth;
 pub mod error;

@@ -4,30 +4,15 @@
 //! share these, so a frame gives the same JSON line whichever of them ran it.
 
 use std::path::Path;
-use std::time::Instant;
 
-use exograsp_core::{Clock, ColorImage, DepthImage, Detection, Intrinsics};
+use exograsp_core::{ColorImage, DepthImage, Detection, Intrinsics};
 use exograsp_io::intrinsics::{find_intrinsics_entry_for, IntrinsicsEntry, IntrinsicsFile};
 use exograsp_io::read_depth_with_info;
 use exograsp_io::source::ColorMode;
 use serde_json::{json, Value};
 
 /// The monotonic wall clock that times the detector's stages (`timing_ms`), from its creation.
-#[derive(Debug, Clone, Copy)]
-pub struct WallClock(Instant);
-
-impl WallClock {
-    /// A clock reading 0 now.
-    pub fn start() -> Self {
-        Self(Instant::now())
-    }
-}
-
-impl Clock for WallClock {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
-}
+pub use exograsp_io::clock::WallClock;
 
 /// The detection of one frame as the documented JSON object; `frame` names it (a path or a
 /// source's origin).

@@ -55,7 +55,8 @@ use exograsp_control::{
     Controller, ControllerConfig, DepthInput, EventKind, FaultSet, FrameInfo, Inputs, ModeKind,
     Output, Phase, RunOutcome, SafetyInputs, SupervisorState, UserCommands,
 };
-use exograsp_core::{Clock, DetectConfig, Detection, Detector};
+use exograsp_core::{DetectConfig, Detection, Detector};
+use exograsp_io::clock::WallClock;
 use serde_json::{json, Value};
 
 use actuator::{Actuator, ActuatorSpec, Reading, Released, DEFAULT_OBJECT_EXTENT_MM};
@@ -328,15 +329,6 @@ impl Outcome {
     }
 }
 
-/// The monotonic wall clock the detector's stage timings are read from.
-struct Wall(Instant);
-
-impl Clock for Wall {
-    fn now_ns(&mut self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
-}
-
 fn phase_name(p: Phase) -> Value {
     serde_json::to_value(p).unwrap_or(Value::Null)
 }
@@ -424,7 +416,7 @@ pub struct RunLoop<'o, 'a, 's> {
     actuator: &'a mut dyn Actuator,
     sinks: &'a mut Sinks<'s>,
     player: Option<ScriptPlayer<'o>>,
-    clock: Wall,
+    clock: WallClock,
     st: LoopState,
 }
 
@@ -472,7 +464,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             actuator,
             sinks,
             player,
-            clock: Wall(Instant::now()),
+            clock: WallClock::start(),
             st: LoopState {
                 stats: Stats::default(),
                 timeline: Timeline::new(),

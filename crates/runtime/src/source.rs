@@ -474,7 +474,7 @@ fn open_zenoh(
     key: &str,
     config: &exograsp_net::NetConfig,
 ) -> Result<Box<dyn DepthSource>, SourceError> {
-    use exograsp_recording::live::supervisor::{LiveSource, ReconnectPolicy, SystemClock};
+    use exograsp_recording::live::supervisor::{LiveSource, ReconnectPolicy, WallClock};
     let fail = |message: String| SourceError {
         origin: format!("zenoh:{key}"),
         message,
@@ -484,7 +484,7 @@ fn open_zenoh(
         .map_err(|e| fail(format!("{e:#}")))?;
     let mut live = LiveSource::new(
         camera,
-        SystemClock::default(),
+        WallClock::default(),
         std::time::Duration::from_secs_f64(ZENOH_FRAME_TIMEOUT_S),
         None,
         false,

@@ -66,12 +66,10 @@ pub struct Frame {
 /// Seed of item `index` of stream `stream` of a set seeded with `seed` (SplitMix64 finaliser of
 /// the combination), so items are independent of each other and of the set size.
 pub fn frame_seed(seed: u64, stream: u64, index: u64) -> u64 {
-    let mut z = seed
-        ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03)
-        ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    exograsp_core::rng::mix64(
+        seed ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03)
+            ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    )
 }
 
 /// Renders a scene from `world_from_camera`, applies the sensor model and computes the ground

@@ -7,11 +7,12 @@ use crate::color::Rgb;
 use crate::error::VizError;
 use crate::image::RgbImage;
 
-/// Raw depth values at the 2nd and 98th percentile of the valid pixels (robust range of the
-/// fading), or `None` without valid pixels.
+/// Raw depth values at the 2nd and 98th percentile (nearest rank,
+/// [`exograsp_core::quantiles::nearest_rank`], counted in a histogram) of the valid pixels
+/// (robust range of the fading), or `None` without valid pixels.
 pub fn depth_range(depth: &DepthImage) -> Option<(u16, u16)> {
     let mut hist = vec![0u32; 65536];
-    let mut n = 0u64;
+    let mut n = 0usize;
     for &d in &depth.data {
         if d != 0 {
             hist[d as usize] += 1;
@@ -22,11 +23,11 @@ pub fn depth_range(depth: &DepthImage) -> Option<(u16, u16)> {
         return None;
     }
     let quantile = |q: f64| {
-        let want = ((n as f64 * q) as u64).min(n - 1);
+        let rank = exograsp_core::quantiles::nearest_rank(q, n) as u64;
         let mut acc = 0u64;
         for (v, &c) in hist.iter().enumerate() {
             acc += u64::from(c);
-            if acc > want {
+            if acc >= rank {
                 return v as u16;
             }
         }

@@ -101,11 +101,8 @@ fn probe(args: &ProbeArgs) -> anyhow::Result<ExitCode> {
         rtt_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     rtt_ms.sort_by(f64::total_cmp);
-    let median = if rtt_ms.len() % 2 == 1 {
-        rtt_ms[rtt_ms.len() / 2]
-    } else {
-        (rtt_ms[rtt_ms.len() / 2 - 1] + rtt_ms[rtt_ms.len() / 2]) / 2.0
-    };
+    // Nearest rank, as every percentile (exograsp_core::quantiles): one of the round trips.
+    let median = exograsp_core::quantiles::percentile_sorted(&rtt_ms, 0.5).unwrap_or(f64::NAN);
     let (min, max) = (rtt_ms[0], rtt_ms[rtt_ms.len() - 1]);
     let fw = hello.firmware_version;
     let c = status.counters;

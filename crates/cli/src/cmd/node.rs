@@ -172,14 +172,6 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
-    sorted[i]
-}
-
 fn camera(a: CameraArgs) -> anyhow::Result<ExitCode> {
     let config = a.net.config()?;
     let codec: Codec = a.codec.parse().map_err(anyhow::Error::msg)?;
@@ -323,8 +315,6 @@ fn codecs(a: CodecsArgs) -> anyhow::Result<ExitCode> {
             );
             bytes += e.len();
         }
-        enc.sort_by(f64::total_cmp);
-        dec.sort_by(f64::total_cmp);
         let raw = frames.iter().map(|f| f.depth.data.len() * 2).sum::<usize>();
         println!(
             "{}",
@@ -333,8 +323,8 @@ fn codecs(a: CodecsArgs) -> anyhow::Result<ExitCode> {
                 "frames": frames.len(),
                 "bytes_per_frame": bytes as f64 / frames.len() as f64,
                 "ratio": raw as f64 / bytes as f64,
-                "encode_ms_median": percentile(&enc, 0.5),
-                "decode_ms_median": percentile(&dec, 0.5),
+                "encode_ms_median": exograsp_core::quantiles::percentile(&enc, 0.5),
+                "decode_ms_median": exograsp_core::quantiles::percentile(&dec, 0.5),
             })
         );
     }

@@ -26,7 +26,7 @@ use realsense_rust::sensor::Sensor;
 
 use super::spec::CameraSpec;
 use super::supervisor::{
-    CameraBackend, CameraError, LiveSource, RawFrame, ReconnectPolicy, StreamInfo, SystemClock,
+    CameraBackend, CameraError, LiveSource, RawFrame, ReconnectPolicy, StreamInfo, WallClock,
 };
 use crate::msg::f32_as_decimal;
 
@@ -40,7 +40,7 @@ pub fn open_camera(spec: CameraSpec) -> Result<LiveSource<RealSenseCamera>, Sour
         spec.reconnect.clone(),
     );
     let camera = RealSenseCamera::new(spec)?;
-    let mut source = LiveSource::new(camera, SystemClock::default(), timeout, rate, reset, policy);
+    let mut source = LiveSource::new(camera, WallClock::default(), timeout, rate, reset, policy);
     source.start()?;
     Ok(source)
 }
@@ -59,7 +59,7 @@ pub fn open_playback(path: &Path) -> Result<LiveSource<Playback>, SourceError> {
     };
     let mut source = LiveSource::new(
         playback,
-        SystemClock::default(),
+        WallClock::default(),
         Duration::from_secs(2),
         None,
         false,

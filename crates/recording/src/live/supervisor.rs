@@ -17,7 +17,7 @@
 //! [`DepthSource::next_frame`]; only a camera that cannot be opened at all, or that stays away
 //! for all reconnect attempts, ends the stream with a non-recoverable error.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use exograsp_core::{DepthImage, Intrinsics};
 pub use exograsp_io::source::StreamStats;
@@ -91,36 +91,10 @@ pub trait CameraBackend {
     fn origin(&self) -> String;
 }
 
-/// Monotonic time and sleeping, so that backoff is testable without waiting.
-pub trait Clock {
-    /// Time since an arbitrary fixed start.
-    fn now(&self) -> Duration;
-    /// Sleeps for `d`.
-    fn sleep(&mut self, d: Duration);
-}
-
-/// The real clock ([`Instant`], [`std::thread::sleep`]).
-#[derive(Debug, Clone, Copy)]
-pub struct SystemClock {
-    start: Instant,
-}
-
-impl Default for SystemClock {
-    fn default() -> Self {
-        Self {
-            start: Instant::now(),
-        }
-    }
-}
-
-impl Clock for SystemClock {
-    fn now(&self) -> Duration {
-        self.start.elapsed()
-    }
-    fn sleep(&mut self, d: Duration) {
-        std::thread::sleep(d);
-    }
-}
+// Monotonic time and sleeping come from the project's one clock interface, so that backoff is
+// testable without waiting; the real clock is the wall clock.
+pub use exograsp_core::Clock;
+pub use exograsp_io::clock::WallClock;
 
 /// How the supervisor reacts to a lost camera.
 #[derive(Debug, Clone, PartialEq)]
@@ -261,7 +235,7 @@ pub fn ms_to_s(timestamp_ms: f64) -> f64 {
 }
 
 /// A supervised live stream as a [`DepthSource`].
-pub struct LiveSource<B, C = SystemClock> {
+pub struct LiveSource<B, C = WallClock> {
     backend: B,
     clock: C,
     policy: ReconnectPolicy,
@@ -545,6 +519,9 @@ mod tests {
     }
 
     impl Clock for FakeClock {
+        fn now_ns(&self) -> u64 {
+            u64::try_from(self.0.get().as_nanos()).unwrap_or(u64::MAX)
+        }
         fn now(&self) -> Duration {
             self.0.get()
         }

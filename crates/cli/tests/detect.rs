@@ -1,4 +1,5 @@
 //! End-to-end runs of `exograsp detect` on the bundled real frames and on broken input.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -4,6 +4,7 @@
 //! can. The default rule grasps every approached object and holds it to the release, with no
 //! unwanted close; the paper's per-frame rule (eq. 14, the loop before the intent rule) fails the
 //! same sets — which is what makes this test able to fail.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::Path;
 use std::process::Command;

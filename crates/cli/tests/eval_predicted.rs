@@ -1,6 +1,7 @@
 //! End-to-end runs of `exograsp eval accuracy --predicted-labels` on tiny sets written by
 //! `exograsp sim scenes`: the ground truth as the prediction, a merged prediction, times from
 //! `timing.csv`, and bad folders.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod cli;
 

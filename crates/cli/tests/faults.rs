@@ -4,6 +4,7 @@
 //! the fault is detected, and its reaction (open, stop, keep holding, alert) follows within
 //! 100 ms of the detection. The measured times are printed
 //! (`cargo test --release -p exograsp --test faults -- --nocapture`).
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::Path;
 use std::process::Command;

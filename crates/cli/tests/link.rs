@@ -4,6 +4,7 @@
 //!
 //! Each test starts its own `virtual-mcu` process (the pty pair is created there), so the tests
 //! can run in parallel.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

@@ -3,6 +3,7 @@
 //! reader; and a camera that is not connected is a clear error. Needs librealsense2 at run time
 //! (scripts/realsense/setup.sh).
 #![cfg(feature = "realsense")]
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,5 +1,6 @@
 //! End-to-end: `exograsp record` turns the librealsense-written fixture recordings into frame
 //! folders whose PNGs equal the source frames.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,6 +3,7 @@
 //! The `.rrd` files are read back with Rerun's own decoder
 //! (`exograsp_viz::rerun_log::recorded_entities`).
 #![cfg(feature = "rerun")]
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

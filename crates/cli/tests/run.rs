@@ -3,6 +3,7 @@
 //! truth, released at the end), a frame stall (stale-depth fault → released), the button and
 //! force modes from scripts, the serial actuator against `exograsp virtual-mcu`, a stop request,
 //! bad arguments, and the log's no-overwrite rule.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};

@@ -2,6 +2,7 @@
 //! the same detector and controller configuration (every flag the two commands share), and a
 //! sequence scored by `eval grasp --set control.tau_mm=200` is what `run --set
 //! control.tau_mm=200` does on it.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod cli;
 

@@ -1,4 +1,5 @@
 //! End-to-end runs of `exograsp sim`.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod cli;
 

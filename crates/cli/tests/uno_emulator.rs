@@ -12,6 +12,7 @@
 //! `EXOGRASP_UNO_ELF` / `EXOGRASP_UNO_SIM`). Without them each test says so on stderr (also in a
 //! plain `cargo test`) and passes without running; with `EXOGRASP_REQUIRE_EMULATOR=1` (set by
 //! the CI script) their absence fails.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

@@ -18,6 +18,7 @@
 //!
 //! `cargo test -p exograsp --features zenoh --test zenoh_nodes`
 #![cfg(feature = "zenoh")]
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};

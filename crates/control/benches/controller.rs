@@ -1,4 +1,5 @@
 //! Cost of one `Controller::step` (vision mode, a frame with a target, armed).
+#![allow(clippy::unwrap_used)] // A benchmark: a failed unwrap ends it with its place.
 
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig};
 use exograsp_control::{

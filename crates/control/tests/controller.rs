@@ -1,4 +1,5 @@
 //! End-to-end tests of `Controller` with the simulated glove and a fake clock (plain f64 s).
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_control::fsr::FsrConfig;
 use exograsp_control::glove_sim::{GloveSim, GloveSimConfig, SimObject};

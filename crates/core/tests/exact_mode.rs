@@ -1,6 +1,7 @@
 //! Exact mode (`cloud.decimation = 1`, ~280k points) on the real UOIS frames 1 and 8: with the
 //! fixed m₀ = 2000 PROSAC samples only object faces and runs into `prosac.max_iterations`; with
 //! m₀ scaled to N (`prosac.m0_fraction`) it stops early on the table the decimated cloud finds.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

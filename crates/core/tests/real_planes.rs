@@ -1,5 +1,6 @@
 //! The support plane on real frames: the ClearGrasp RealSense D435 fixtures (1280×720, a table
 //! against a wall; `fixtures/cleargrasp_real_d435/MANIFEST.md`).
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

@@ -1,6 +1,7 @@
 //! Object separation on real frames (`crates/core/src/separate.rs`): the occlusion and foot
 //! bands part objects that a stereo camera's smoothed depth edges join, and leave whole the
 //! objects whose parts they also cut (a mug's handle, a lidded box).
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

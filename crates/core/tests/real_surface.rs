@@ -2,6 +2,7 @@
 //! (`fixtures/cleargrasp_real_d435`, 1280×720, Apache-2.0, see its MANIFEST.md): on the white
 //! sheet of frame 153 the D435 bends the table by 14 mm across the image, and the plane band alone
 //! leaves strips of it as clusters; where the table is flat enough (080, 130) nothing changes.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 mod common;
 

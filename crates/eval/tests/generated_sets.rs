@@ -1,5 +1,6 @@
 //! The loader and the evaluation on small sets written by `exograsp-sim`, and the loader's errors
 //! on broken sets.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::Path;
 

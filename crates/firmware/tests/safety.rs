@@ -1,4 +1,5 @@
 //! The firmware core's safety rules, each driven with a fake clock.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_firmware::{FirmwareConfig, FrameSink, GloveCore, Inputs};
 use exograsp_protocol::{

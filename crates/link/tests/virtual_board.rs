@@ -1,6 +1,7 @@
 //! The host link against the virtual board over real pseudo-terminals.
 //!
 //! `TTYPort::pair()` is not thread-safe, so every scenario runs in one `#[test]`, in sequence.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::time::{Duration, Instant};
 

@@ -2,6 +2,7 @@
 //! `zenoh`): frames arrive whole with their metadata, the newest wins, the end of the stream
 //! and a camera node that goes away are told apart, an unreachable node is a clear error.
 #![cfg(feature = "zenoh")]
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::time::Duration;
 

@@ -15,6 +15,7 @@
 //! Needs `EXOGRASP_ROS2_PYTHON`, a Python with ROS 2's wheels (`scripts/ros2/venv.sh` makes one;
 //! `scripts/ci/zenoh.sh` sets it). Without it the test says it skipped, unless
 //! `EXOGRASP_ROS2_REQUIRED` is set (CI), when that is a failure.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::process::Command;
 

@@ -3,6 +3,7 @@
 //! librealsense's own `rs.align(rs.stream.depth)` (`fixtures/recordings/color_reference`, made by
 //! `scripts/realsense/align_reference.py` with pyrealsense2 2.59.1): for every depth pixel, which
 //! colour pixel it took.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,6 @@
 //! Both fixture recordings (written by librealsense itself) against the source PNGs, pixel for
 //! pixel, plus truncation and corruption of the files.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 

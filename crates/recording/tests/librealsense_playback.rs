@@ -2,6 +2,7 @@
 //! the pure-Rust readers, frame for frame and bit for bit (pixels, intrinsics, depth unit, frame
 //! numbers, timestamps). Needs librealsense2 at run time (scripts/realsense/setup.sh).
 #![cfg(feature = "realsense")]
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,6 @@
 //! The decoders never panic: random bytes into every message decoder and the LZ4 frame decoder,
 //! random mutations and cuts of the fixture recordings into the full readers.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,6 @@
 //! The run loop as a library: a closed-loop grasp on a simulated approach, built from typed
 //! options, without the CLI.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_control::vision::VisionTargetRule;
 use exograsp_control::ModeKind;

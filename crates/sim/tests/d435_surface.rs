@@ -1,6 +1,7 @@
 //! The D435 sensor model's bend against the detector's support surface: on simulated D435 frames
 //! at 0.7–1.0 m the support surface takes in table that the plane band alone leaves as residual,
 //! and on frames without a bend it is the plane.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_core::{DetectConfig, Detector, NoClock, LABEL_PLANE};
 use exograsp_sim::scene::Range;

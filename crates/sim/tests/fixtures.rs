@@ -2,6 +2,7 @@
 //!
 //! The specs below are exactly what `exograsp sim scenes|approach` builds from the commands in
 //! `fixtures/sim/README.md`. Set `EXOGRASP_REGENERATE_FIXTURES=1` to rewrite the fixtures instead.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use std::path::{Path, PathBuf};
 

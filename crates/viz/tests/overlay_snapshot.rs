@@ -2,6 +2,7 @@
 //! overlay looks shows up here. Regenerate after an intended change with
 //! `EXOGRASP_UPDATE_SNAPSHOTS=1 cargo test -p exograsp-viz --test overlay_snapshot` and look
 //! at the new PNG before committing it.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_core::{
     Cluster, DepthImage, Detection, Edge, Intrinsics, Plane, PlaneFit, StageTimes, Status, Target,

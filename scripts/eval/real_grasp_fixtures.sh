@@ -38,7 +38,8 @@ fixture() {
 
 fixture uois_0000_grasp grasp 1 "$uois/image_0000_depth.png"
 fixture uois_0003_grasp_tall grasp 2 "$uois/image_0003_depth.png"
-fixture uois_0008_grasp_cancelled grasp 3 "$uois/image_0008_depth.png"
+fixture uois_0008_grasp_large grasp 2 "$uois/image_0008_depth.png"
+fixture uois_0002_grasp_neighbour grasp 3 "$uois/image_0002_depth.png"
 fixture uois_0000_rest rest 7 "$uois/image_0000_depth.png"
 fixture cleargrasp_0130_grasp_neighbour grasp 2 "$cleargrasp/000000130-opaque-depth-img-mm.png" \
   --labels mask --label-file "$masks/000000130-mask.png" --source-name cleargrasp_real_d435

@@ -14,7 +14,8 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Parser;
 use exograsp_core::{Detector, NoClock};
-use exograsp_runtime::detect::load_frame;
+use exograsp_io::source::ColorMode;
+use exograsp_runtime::detect::load_frame_with_color;
 use exograsp_runtime::DetectorSources;
 
 #[derive(Parser)]
@@ -35,6 +36,10 @@ struct Args {
     /// Write the figures as JSON here (replaced if it exists).
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
+    /// Colour beside the frames (`auto`, `off`, `require`), as for `exograsp detect --color`; it
+    /// is handed to the detector (timed with it) when the detector's colour step is on.
+    #[arg(long, default_value = "auto")]
+    color: ColorMode,
     /// Folders of depth frames (intrinsics beside them, as for `exograsp detect`).
     #[arg(value_name = "DIR", required = true)]
     dirs: Vec<PathBuf>,
@@ -65,24 +70,25 @@ fn main() -> anyhow::Result<()> {
         let frames = paths
             .iter()
             .map(|p| {
-                load_frame(None, p, None)
+                load_frame_with_color(None, p, None, a.color)
                     .map_err(|e| anyhow::anyhow!(e))
                     .with_context(|| format!("loading {}", p.display()))
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
         let mut det = Detector::new(cfg.clone())?;
         for _ in 0..a.warmup {
-            for (depth, intr) in &frames {
-                det.detect(depth, intr, &mut NoClock)?;
+            for (depth, intr, color) in &frames {
+                det.detect_with_color(depth, color.as_ref().map(|c| c.view()), intr, &mut NoClock)?;
             }
         }
         let mut samples = Vec::with_capacity(frames.len() * a.repeat);
         let mut per_frame = Vec::with_capacity(frames.len());
-        for ((depth, intr), path) in frames.iter().zip(&paths) {
+        for ((depth, intr, color), path) in frames.iter().zip(&paths) {
             let mut mine = Vec::with_capacity(a.repeat);
+            let color = color.as_ref().map(|c| c.view());
             for _ in 0..a.repeat {
                 let t0 = Instant::now();
-                let d = det.detect(depth, intr, &mut NoClock)?;
+                let d = det.detect_with_color(depth, color, intr, &mut NoClock)?;
                 let ms = t0.elapsed().as_secs_f64() * 1e3;
                 std::hint::black_box(&d);
                 mine.push(ms);
@@ -96,7 +102,9 @@ fn main() -> anyhow::Result<()> {
             }));
         }
         samples.sort_by(f64::total_cmp);
-        let (w, h) = frames.first().map_or((0, 0), |(d, _)| (d.width, d.height));
+        let (w, h) = frames
+            .first()
+            .map_or((0, 0), |(d, _, _)| (d.width, d.height));
         let median = nearest_rank(&samples, 0.5);
         let p99 = nearest_rank(&samples, 0.99);
         let max = samples[samples.len() - 1];

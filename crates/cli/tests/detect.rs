@@ -740,13 +740,15 @@ fn preset_paper_is_the_single_plane_rule_and_the_defaults_find_the_table() {
 }
 
 /// Colour beside the frames is read and checked, and changes nothing while the detector does
-/// not use it: the JSON lines with and without it are the same (timing aside).
+/// not use it (`color.mode = "off"`, the default): the JSON lines with and without it are the
+/// same (timing aside).
 #[test]
 fn colour_is_read_and_checked_and_the_depth_only_output_stays_the_same() {
     let dir = fixtures().join("uois_lab_tabletop");
-    let run = |color: &str| {
+    let run_with = |color: &str, set: &[&str]| {
         let out = exe()
             .args(["detect", "--color", color])
+            .args(set)
             .arg(&dir)
             .output()
             .unwrap();
@@ -761,9 +763,15 @@ fn colour_is_read_and_checked_and_the_depth_only_output_stays_the_same() {
         }
         rows
     };
+    let run = |color: &str| run_with(color, &[]);
     let off = run("off");
     assert_eq!(off.len(), 9);
     assert_eq!(off, run("require"));
+    // The colour step on (`color.mode = "boundary"`) uses the colour: the same frames give
+    // other clusters with it than without it.
+    let on = ["--set", "color.mode=\"boundary\""];
+    assert_eq!(run_with("off", &on), off, "on, without colour: depth only");
+    assert_ne!(run_with("require", &on), off, "on, with colour");
 
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();

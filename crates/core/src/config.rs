@@ -397,6 +397,125 @@ impl Default for SeparationConfig {
     }
 }
 
+/// Whether step 5c uses the frame's colour (`color.mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorCue {
+    /// Colour is not used: depth only, the paper's mode.
+    #[default]
+    Off,
+    /// Clusters are split along colour-geometry boundaries ([`crate::color_split`]).
+    Boundary,
+}
+
+impl ColorCue {
+    /// Whether step 5c runs.
+    pub fn is_on(self) -> bool {
+        self != Self::Off
+    }
+}
+
+/// Step 5c: colour as a cue for separation ([`crate::color_split`]; not in the paper). A
+/// cluster is split where both its colour and its surface change: a concave fold too shallow for
+/// the crease rule of [`SeparationConfig`] with a colour change across it. Needs a frame's
+/// registered colour (`Detector::detect_with_color`); a depth-only frame is left as it is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ColorConfig {
+    /// Whether the step runs: `off` (default: depth only, the paper's mode) or `boundary`.
+    pub mode: ColorCue,
+    /// Smallest colour difference across a boundary, CIE L*a*b* units (ΔE*ab with lightness
+    /// weighted by `lightness_weight`): the colours a chord away on either side, and the mean
+    /// colours of the two parts, must differ by at least this much. 2.3 is a just noticeable
+    /// difference; two objects of different colour differ by 15–60. Default 5: the colour test
+    /// alone would pass on JPEG noise and print; the fold test (`concavity_deg`, and the chord
+    /// passing in front of the point by more than the depth noise) is what keeps texture inside
+    /// one object from cutting it.
+    pub delta_e: f64,
+    /// Weight of the lightness difference ΔL* in `delta_e` (1 = ΔE*ab). Default 0.5: shading
+    /// and shadows change mostly lightness, an object's paint its hue and chroma (the CIE94
+    /// weighting for textiles uses 1/2 too).
+    pub lightness_weight: f64,
+    /// Smallest concave fold at a boundary, degrees (0° = a straight line). Default 20°: the
+    /// crease rule (`separation.concavity_deg`, 60°) misses the shallow valley where a canister
+    /// stands on a can of almost its diameter; sensor noise on a flat face folds a few degrees.
+    pub concavity_deg: f64,
+    /// Half chord of the fold and colour tests, mm (the grid step chosen per point from its
+    /// depth). Default 10 mm: a boundary's colours are sampled on either side, beyond the
+    /// blur of the colour camera and its registration (a few pixels, 2–4 mm at 0.6 m).
+    pub baseline_mm: f64,
+    /// Smallest part a boundary may cut off, mm² (each point counting its grid spacing
+    /// squared). Default 3000 mm², as `separation.band_min_segment_mm2`: a mug's visible side
+    /// is ~6000 mm², a label or a patch of print smaller.
+    pub min_part_mm2: f64,
+    /// Neighbouring clusters (within the DBSCAN ε on the image grid) whose mean colours differ
+    /// by less than this are merged first, CIE L*a*b* units as `delta_e`: a cut that geometry
+    /// alone made where the colour does not change is not taken as a boundary between objects.
+    /// 0 = no merging. Default 12.
+    pub merge_delta_e: f64,
+    /// Fewest neighbouring point pairs two clusters must share to be merged. Default 2.
+    pub merge_min_contact: u32,
+}
+
+impl Default for ColorConfig {
+    fn default() -> Self {
+        Self {
+            mode: ColorCue::Off,
+            delta_e: 5.0,
+            lightness_weight: 0.5,
+            concavity_deg: 20.0,
+            baseline_mm: 10.0,
+            min_part_mm2: 3000.0,
+            merge_delta_e: 12.0,
+            merge_min_contact: 2,
+        }
+    }
+}
+
+impl ColorConfig {
+    /// Checks every parameter of the section; the error names the field and the accepted range.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        check(
+            finite_pos(self.delta_e),
+            "color.delta_e",
+            "a finite colour difference > 0 (CIE L*a*b* units)",
+            self.delta_e,
+        )?;
+        check(
+            self.lightness_weight.is_finite() && (0.0..=1.0).contains(&self.lightness_weight),
+            "color.lightness_weight",
+            "a weight in [0, 1]",
+            self.lightness_weight,
+        )?;
+        check(
+            self.concavity_deg.is_finite()
+                && self.concavity_deg > 0.0
+                && self.concavity_deg < 180.0,
+            "color.concavity_deg",
+            "an angle in (0, 180) degrees",
+            self.concavity_deg,
+        )?;
+        check(
+            finite_pos(self.baseline_mm),
+            "color.baseline_mm",
+            "a finite value > 0",
+            self.baseline_mm,
+        )?;
+        check(
+            self.merge_delta_e.is_finite() && self.merge_delta_e >= 0.0,
+            "color.merge_delta_e",
+            "a finite colour difference >= 0 (0 = no merging)",
+            self.merge_delta_e,
+        )?;
+        check(
+            self.min_part_mm2.is_finite() && self.min_part_mm2 >= 0.0,
+            "color.min_part_mm2",
+            "a finite value >= 0",
+            self.min_part_mm2,
+        )
+    }
+}
+
 /// Which distance of the target gates eq. 15.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -448,6 +567,8 @@ pub struct DetectConfig {
     pub dbscan: DbscanConfig,
     /// Step 5b: splitting touching and stacked objects.
     pub separation: SeparationConfig,
+    /// Step 5c: colour as a cue for separation.
+    pub color: ColorConfig,
     /// Steps 6–7, eq. 14.
     pub target: TargetConfig,
     /// Eq. 15.
@@ -594,6 +715,7 @@ impl DetectConfig {
                 "prosac.min_support=3",
                 "residual.drop_far_side=false",
                 "separation.enabled=false",
+                "color.mode=\"off\"",
                 "dbscan.range_adaptive_mu=false",
                 "target.min_cluster_points=1",
                 "target.min_cluster_measure=\"points\"",
@@ -625,6 +747,7 @@ impl DetectConfig {
         self.check_prosac()?;
         self.check_plane()?;
         self.check_control()?;
+        self.color.validate()?;
         Ok(())
     }
 
@@ -878,6 +1001,7 @@ impl Default for DetectConfig {
             residual: ResidualConfig::default(),
             dbscan: DbscanConfig::default(),
             separation: SeparationConfig::default(),
+            color: ColorConfig::default(),
             target: TargetConfig::default(),
             control: ControlLawConfig::default(),
             min_valid_points: 1000,

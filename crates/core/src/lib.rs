@@ -15,6 +15,7 @@
 //! | the support surface: the plane with the sensor's bend | [`surface`] | (not in the paper) |
 //! | residual H_t, DBSCAN (ε, μ) | [`dbscan`] | Section II-C |
 //! | touching / stacked objects split at concave creases | [`separate`] | (not in the paper) |
+//! | clusters split where colour and surface change (with a colour frame) | [`color_split`] | (not in the paper) |
 //! | PCA centroid, scene graph G_t, target | [`pca`], [`target`] | eq. 14 |
 //! | control law | [`target::control_state`] | eq. 15 |
 #![deny(missing_docs)]
@@ -23,6 +24,7 @@
 
 pub mod clock;
 pub mod cloud;
+pub mod color_split;
 pub mod config;
 pub mod dbscan;
 pub mod density;

@@ -1,6 +1,7 @@
 //! Algorithm 1 end to end, with buffers reused from frame to frame.
 
 use crate::cloud::PointCloud;
+use crate::color_split::{ColorSplitInput, ColorSplitter};
 use crate::config::{CloudConfig, ClusterMeasure, DetectConfig};
 use crate::dbscan::{Dbscan, NOISE};
 use crate::density::Density;
@@ -33,6 +34,11 @@ pub struct Detector {
     dbscan: Dbscan,
     separator: Separator,
     separated: bool,
+    color_split: ColorSplitter,
+    /// Whether step 5c made the last frame's labels.
+    colored: bool,
+    /// Pixel of each residual point (step 5c's input).
+    hpix: Vec<u32>,
     occupied: Vec<bool>,
     min_points: Vec<u32>,
     stride: usize,
@@ -145,6 +151,9 @@ impl Detector {
             dbscan: Dbscan::default(),
             separator: Separator::default(),
             separated: false,
+            color_split: ColorSplitter::default(),
+            colored: false,
+            hpix: Vec::new(),
             occupied: Vec::new(),
             min_points: Vec::new(),
             stride: 1,
@@ -267,7 +276,7 @@ impl Detector {
     fn detect_frame(
         &mut self,
         depth: DepthView<'_>,
-        _color: Option<ColorView<'_>>,
+        color: Option<ColorView<'_>>,
         intrinsics: &Intrinsics,
         clock: &mut dyn Clock,
     ) -> Result<Detection, CoreError> {
@@ -317,10 +326,12 @@ impl Detector {
         self.residual(&fit.plane);
         let t4 = clock.now_ns();
         times.residual = ms(t3, t4);
-        // Step 5: DBSCAN (ε, μ) on H_t; 5b: touching and stacked objects split.
+        // Step 5: DBSCAN (ε, μ) on H_t; 5b: touching and stacked objects split; 5c: split
+        // where colour and surface change.
         let eps_dbscan = self.dbscan_epsilon_mm(sampling);
         let k = self.cluster(intrinsics, eps_dbscan);
         let k = self.separate(intrinsics, eps_dbscan, k);
+        let k = self.split_by_color(color, intrinsics, eps_dbscan, k);
         let t5 = clock.now_ns();
         times.dbscan = ms(t4, t5);
         // Step 6: per-cluster PCA → G_t.
@@ -639,10 +650,68 @@ impl Detector {
             .run(&input, self.dbscan.labels(), k, &cfg.separation)
     }
 
-    /// The `k` clusters' point lists (indices into the cloud, flattened) and every residual
-    /// point's label.
-    fn gather_members(&mut self, k: usize) {
+    /// Step 5c (`color.mode = "boundary"`, with a colour frame, not with voxels): clusters split
+    /// along colour-geometry boundaries ([`ColorSplitter`]). Returns the cluster count.
+    fn split_by_color(
+        &mut self,
+        color: Option<ColorView<'_>>,
+        intrinsics: &Intrinsics,
+        eps_dbscan: f32,
+        k: usize,
+    ) -> usize {
+        let cfg = &self.config;
+        let color = match color {
+            Some(c) if cfg.color.mode.is_on() && cfg.cloud.voxel_mm == 0.0 && k > 0 => c,
+            _ => {
+                self.colored = false;
+                return k;
+            }
+        };
+        let (w, h) = self.cloud.image_size();
+        let dcm = self.cloud.decimation();
+        let cols = w.div_ceil(dcm);
+        self.hpix.clear();
+        let pixel = &self.cloud.pixel;
+        self.hpix
+            .extend(self.residual.iter().map(|&i| pixel[i as usize]));
+        if !self.separated {
+            // Step 5b made the residual points' grid cells when it ran.
+            self.cells.clear();
+            self.cells.extend(
+                self.hpix
+                    .iter()
+                    .map(|&px| (px / w / dcm) * cols + (px % w) / dcm),
+            );
+        }
+        let input = ColorSplitInput {
+            x: &self.hx,
+            y: &self.hy,
+            z: &self.hz,
+            pixel: &self.hpix,
+            cell: &self.cells,
+            cols,
+            rows: h.div_ceil(dcm),
+            focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
+            decimation: dcm,
+            epsilon_mm: eps_dbscan,
+            noise_mm: cfg.separation.noise_mm,
+            color,
+        };
         let labels = if self.separated {
+            self.separator.labels()
+        } else {
+            self.dbscan.labels()
+        };
+        self.colored = true;
+        self.color_split.run(&input, labels, k, &cfg.color)
+    }
+
+    /// The `k` clusters' point lists (indices into the cloud, flattened) and every residual
+    /// point's label (as steps 5–5c left them).
+    fn gather_members(&mut self, k: usize) {
+        let labels = if self.colored {
+            self.color_split.labels()
+        } else if self.separated {
             self.separator.labels()
         } else {
             self.dbscan.labels()

@@ -564,7 +564,7 @@ pub(crate) mod tests {
 
     impl TableScene {
         /// Camera axes (right, down, forward) in world coordinates.
-        fn axes(&self) -> [[f64; 3]; 3] {
+        pub(crate) fn axes(&self) -> [[f64; 3]; 3] {
             let (t, r) = (self.pitch_deg.to_radians(), self.roll_deg.to_radians());
             let right0 = [1.0, 0.0, 0.0];
             let down0 = [0.0, -t.sin(), -t.cos()];

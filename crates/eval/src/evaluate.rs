@@ -2,7 +2,7 @@
 //! [`crate::loader`], time from the caller's [`Clock`].
 
 use exograsp_core::config::TargetRule;
-use exograsp_core::{Clock, DetectConfig, Detector};
+use exograsp_core::{Clock, ColorImage, DetectConfig, Detector};
 
 use crate::aggregate::{accuracy_report, AccuracyReport, FrameRecord};
 use crate::error::EvalError;
@@ -32,7 +32,12 @@ fn detect_and_score(
     labels: &mut Vec<u16>,
 ) -> Result<FrameRecord, EvalError> {
     let d = det
-        .detect(&frame.depth, &frame.intrinsics, clock)
+        .detect_with_color(
+            &frame.depth,
+            frame.color.as_ref().map(ColorImage::view),
+            &frame.intrinsics,
+            clock,
+        )
         .map_err(|source| EvalError::Detect {
             frame: frame.name.clone(),
             source,
@@ -101,7 +106,12 @@ pub fn evaluate_rsr(
                 message: format!("{}: no approach-sequence ground truth", f.name),
             })?;
             let d = det
-                .detect(&f.depth, &f.intrinsics, clock)
+                .detect_with_color(
+                    &f.depth,
+                    f.color.as_ref().map(ColorImage::view),
+                    &f.intrinsics,
+                    clock,
+                )
                 .map_err(|source| EvalError::Detect {
                     frame: format!("{}/{}", s.name, f.name),
                     source,

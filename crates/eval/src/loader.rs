@@ -3,7 +3,8 @@
 //! A set is a directory of depth frames (`exograsp_io::list_depth_frames`: `NAME_depth.png` …)
 //! with, beside each, its label image `NAME_label.png` (8- or 16-bit; `NAME.png` →
 //! `NAME_label.png` for a frame without the `_depth` suffix) and, for the `sim` convention, an
-//! optional `NAME_gt.json` (written by `exograsp sim`). Intrinsics come from `--intrinsics` or
+//! optional `NAME_gt.json` (written by `exograsp sim`), and its colour image `NAME_color.png|jpg`
+//! when the set has one (read, registered and checked: a bad one is an error naming it). Intrinsics come from `--intrinsics` or
 //! the file beside the frame (`exograsp_io::find_intrinsics_entry_for`), as for `exograsp detect`.
 //!
 //! Choosing the convention ([`LabelsOption::Auto`]): `sim` when every frame has a
@@ -25,7 +26,7 @@
 use std::path::{Path, PathBuf};
 
 use exograsp_core::config::TargetRule;
-use exograsp_core::{DepthImage, Intrinsics};
+use exograsp_core::{ColorImage, DepthImage, Intrinsics};
 use exograsp_io::{IntrinsicsFile, LabelImage};
 use serde_json::Value;
 
@@ -88,6 +89,9 @@ pub struct LabelledFrame {
     pub name: String,
     /// Depth image (invalid values masked).
     pub depth: DepthImage,
+    /// Colour registered to the depth image, when the set has it beside the frame
+    /// (`NAME_color.png|jpg`, `exograsp_io::color`).
+    pub color: Option<ColorImage>,
     /// Intrinsics.
     pub intrinsics: Intrinsics,
     /// Per-pixel truth.
@@ -492,6 +496,14 @@ pub fn load_frame(
 ) -> Result<LabelledFrame, EvalError> {
     let (label_path, labels) = read_labels(depth_path)?;
     let (depth, intrinsics) = read_depth(depth_path, opts)?;
+    let color = match exograsp_io::find_color_for(depth_path) {
+        Some(c) => Some(exograsp_io::read_color_registered(
+            &c,
+            depth.width,
+            depth.height,
+        )?),
+        None => None,
+    };
     if (labels.width, labels.height) != (depth.width, depth.height) {
         return Err(EvalError::SizeMismatch {
             labels: label_path,
@@ -615,6 +627,7 @@ pub fn load_frame(
     Ok(LabelledFrame {
         name,
         depth,
+        color,
         intrinsics,
         truth,
         objects,

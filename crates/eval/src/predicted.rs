@@ -247,6 +247,7 @@ mod tests {
         .unwrap();
         let candidates = label_candidates(&truth, &depth, &intrinsics());
         LabelledFrame {
+            color: None,
             name: "f_depth.png".into(),
             objects: truth
                 .object_ids

@@ -679,31 +679,33 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
     /// Runs Algorithm 1 on a delivered frame; a frame the detector refuses is logged.
     fn detect(&mut self, delivered: Delivered, now_s: f64) -> anyhow::Result<Processed> {
         let f = &delivered.frame.frame;
-        let detection = match self
-            .detector
-            .detect(&f.depth, &f.intrinsics, &mut self.clock)
-        {
-            Ok(det) => {
-                let info = FrameInfo::from_depth(f.frame_number, &f.depth)
-                    .with_source_time_s(f.timestamp_s);
-                if let Some(t) = det.target {
-                    self.st.last_extent_mm = det
-                        .clusters
-                        .iter()
-                        .find(|c| c.id == t.id)
-                        .map(|c| c.extent_mm);
+        let color = f.color.as_ref().map(exograsp_core::ColorImage::view);
+        let detection =
+            match self
+                .detector
+                .detect_with_color(&f.depth, color, &f.intrinsics, &mut self.clock)
+            {
+                Ok(det) => {
+                    let info = FrameInfo::from_depth(f.frame_number, &f.depth)
+                        .with_source_time_s(f.timestamp_s);
+                    if let Some(t) = det.target {
+                        self.st.last_extent_mm = det
+                            .clusters
+                            .iter()
+                            .find(|c| c.id == t.id)
+                            .map(|c| c.extent_mm);
+                    }
+                    Some((det, info))
                 }
-                Some((det, info))
-            }
-            Err(e) => {
-                self.st.frame_errors += 1;
-                let msg = format!("{}: {e}", f.origin);
-                self.sinks
-                    .log(json!({"type": "source_error", "time_s": now_s, "message": msg}))?;
-                (self.sinks.timeline)(&timeline::line(now_s, Some(f.frame_number), &msg));
-                None
-            }
-        };
+                Err(e) => {
+                    self.st.frame_errors += 1;
+                    let msg = format!("{}: {e}", f.origin);
+                    self.sinks
+                        .log(json!({"type": "source_error", "time_s": now_s, "message": msg}))?;
+                    (self.sinks.timeline)(&timeline::line(now_s, Some(f.frame_number), &msg));
+                    None
+                }
+            };
         Ok(Processed {
             delivered,
             detection,

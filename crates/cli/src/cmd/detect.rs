@@ -15,9 +15,7 @@ use exograsp_io::source::Frame;
 use exograsp_io::{read_intrinsics, Overwrite};
 // The frame loading and JSON line live in the runtime library (shared with the Python
 // bindings).
-pub use exograsp_runtime::detect::{
-    detection_json, error_json, load_frame, load_frame_with_color, WallClock,
-};
+pub use exograsp_runtime::detect::{detection_json, error_json, load_frame_with_color, WallClock};
 use serde_json::Value;
 
 use crate::viz::{open_detect, DetectViz, RerunArgs};
@@ -83,7 +81,7 @@ pub struct Args {
     /// Colour beside each frame (`NAME_color.png|jpg` beside `NAME_depth.png`, or a source's
     /// colour stream aligned to depth): `auto` (where there is one), `off` (depth only) or
     /// `require` (a frame without colour is an error). Used by the detector's colour step
-    /// (`color.enabled`); the paper's depth-only detector ignores it.
+    /// (`color.mode = "boundary"`); the paper's depth-only detector ignores it.
     #[arg(long, value_name = "MODE", default_value = "auto")]
     pub color: exograsp_io::source::ColorMode,
     /// Depth frames: 16-bit PNG or .npy (uint16 / float32 metres); a directory means every

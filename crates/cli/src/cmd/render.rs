@@ -53,13 +53,20 @@ pub struct Args {
     pub frames: Vec<PathBuf>,
 }
 
-/// Loads one frame file with its intrinsics (as `exograsp detect` does).
+/// Loads one frame file with its intrinsics and colour, if it has one beside it (as `exograsp
+/// detect` does).
 fn load_frame(
     given: Option<&IntrinsicsFile>,
     path: &Path,
     depth_unit: Option<f64>,
-) -> anyhow::Result<(DepthImage, Intrinsics)> {
-    super::detect::load_frame(given, path, depth_unit).map_err(|e| anyhow::anyhow!(e))
+) -> anyhow::Result<(DepthImage, Intrinsics, Option<exograsp_core::ColorImage>)> {
+    super::detect::load_frame_with_color(
+        given,
+        path,
+        depth_unit,
+        exograsp_io::source::ColorMode::Auto,
+    )
+    .map_err(|e| anyhow::anyhow!(e))
 }
 
 fn stem_of(path: &Path) -> String {
@@ -156,8 +163,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let name = path.display().to_string();
         let stem = stem_of(path);
         let result = (|| -> anyhow::Result<()> {
-            let (depth, intr) = load_frame(given.as_ref(), path, args.frames_from.depth_unit)?;
-            let d = det.detect(&depth, &intr, &mut NoClock)?;
+            let (depth, intr, color) =
+                load_frame(given.as_ref(), path, args.frames_from.depth_unit)?;
+            let color = color.as_ref().map(|c| c.view());
+            let d = det.detect_with_color(&depth, color, &intr, &mut NoClock)?;
             det.label_image(&depth, &mut labels);
             let info = OverlayInfo {
                 title: short_name(&stem).to_string(),

@@ -378,6 +378,10 @@ pub struct SeparationConfig {
     /// counting its grid spacing squared; a mug's visible side is ~6000 mm², its handle
     /// ~1100 mm²), of which fewer than half the points are band points. Default 3000 mm².
     pub band_min_segment_mm2: f64,
+    /// Step 5d ([`crate::stack`]): an object standing on another's top face (a horizontal
+    /// face above `foot_mm`, the object rising from within its footprint) becomes a cluster
+    /// of its own. Default on; off = the clusters of steps 1–5.
+    pub stacks: bool,
 }
 
 impl Default for SeparationConfig {
@@ -393,6 +397,7 @@ impl Default for SeparationConfig {
             occlusion_jump_mm: 20.0,
             foot_mm: 15.0,
             band_min_segment_mm2: 3000.0,
+            stacks: true,
         }
     }
 }

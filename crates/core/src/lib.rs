@@ -16,6 +16,7 @@
 //! | residual H_t, DBSCAN (ε, μ) | [`dbscan`] | Section II-C |
 //! | touching / stacked objects split at concave creases | [`separate`] | (not in the paper) |
 //! | clusters split where colour and surface change (with a colour frame) | [`color_split`] | (not in the paper) |
+//! | an object standing on another's top face cut off | [`stack`] | (not in the paper) |
 //! | PCA centroid, scene graph G_t, target | [`pca`], [`target`] | eq. 14 |
 //! | control law | [`target::control_state`] | eq. 15 |
 #![deny(missing_docs)]
@@ -38,6 +39,7 @@ pub mod quantiles;
 pub mod rng;
 pub mod scene;
 pub mod separate;
+pub mod stack;
 pub mod support;
 pub mod surface;
 pub mod target;

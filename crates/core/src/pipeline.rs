@@ -12,6 +12,7 @@ use crate::pca::{dot, moments, sym_eigen};
 use crate::prosac::Prosac;
 use crate::scene::{Cluster, Detection, Edge, Plane, PlaneFit, StageTimes, Status};
 use crate::separate::{SeparationInput, Separator};
+use crate::stack::{StackCut, StackInput};
 use crate::support::{unit, SupportSearch};
 use crate::surface::SupportSurface;
 use crate::target::{control_state, select_target_weighted};
@@ -29,6 +30,9 @@ pub struct Detector {
     prosac: Prosac,
     support: SupportSearch,
     surface: SupportSurface,
+    stack: StackCut,
+    /// Whether step 5c ran on the last frame (its labels are the clusters').
+    stacked: bool,
     /// Up direction from an IMU (camera frame, unit), replacing `plane.up` while set.
     up_hint: Option<[f64; 3]>,
     dbscan: Dbscan,
@@ -147,6 +151,8 @@ impl Detector {
             prosac: Prosac::default(),
             support: SupportSearch::default(),
             surface: SupportSurface::default(),
+            stack: StackCut::default(),
+            stacked: false,
             up_hint: None,
             dbscan: Dbscan::default(),
             separator: Separator::default(),
@@ -327,11 +333,13 @@ impl Detector {
         let t4 = clock.now_ns();
         times.residual = ms(t3, t4);
         // Step 5: DBSCAN (ε, μ) on H_t; 5b: touching and stacked objects split; 5c: split
-        // where colour and surface change.
+        // where colour and surface change; 5d: stacks.
         let eps_dbscan = self.dbscan_epsilon_mm(sampling);
         let k = self.cluster(intrinsics, eps_dbscan);
         let k = self.separate(intrinsics, eps_dbscan, k);
         let k = self.split_by_color(color, intrinsics, eps_dbscan, k);
+        // 5d: an object standing on another's top face cut off.
+        let k = self.cut_stacks(intrinsics, &fit.plane, eps_dbscan, k);
         let t5 = clock.now_ns();
         times.dbscan = ms(t4, t5);
         // Step 6: per-cluster PCA → G_t.
@@ -706,10 +714,44 @@ impl Detector {
         self.color_split.run(&input, labels, k, &cfg.color)
     }
 
-    /// The `k` clusters' point lists (indices into the cloud, flattened) and every residual
-    /// point's label (as steps 5–5c left them).
-    fn gather_members(&mut self, k: usize) {
+    /// Step 5d (`separation.stacks`, after steps 5b–5c): objects standing on another's top face
+    /// cut off ([`StackCut`]). Returns the cluster count.
+    fn cut_stacks(&mut self, intrinsics: &Intrinsics, plane: &Plane, eps: f32, k: usize) -> usize {
+        self.stacked = self.separated && self.config.separation.stacks;
+        if !self.stacked {
+            return k;
+        }
+        let (w, h) = self.cloud.image_size();
+        let dcm = self.cloud.decimation();
+        let n = plane.normal;
+        let input = StackInput {
+            x: &self.hx,
+            y: &self.hy,
+            z: &self.hz,
+            cell: &self.cells,
+            cols: w.div_ceil(dcm),
+            rows: h.div_ceil(dcm),
+            occupied: &self.occupied,
+            height_mm: &self.hh,
+            up: [n[0] as f32, n[1] as f32, n[2] as f32],
+            focal_px: 0.5 * (intrinsics.fx + intrinsics.fy),
+            decimation: dcm,
+            epsilon_mm: eps,
+        };
         let labels = if self.colored {
+            self.color_split.labels()
+        } else {
+            self.separator.labels()
+        };
+        self.stack.run(&input, labels, k, &self.config.separation)
+    }
+
+    /// The `k` clusters' point lists (indices into the cloud, flattened) and every residual
+    /// point's label (as steps 5–5d left them).
+    fn gather_members(&mut self, k: usize) {
+        let labels = if self.stacked {
+            self.stack.labels()
+        } else if self.colored {
             self.color_split.labels()
         } else if self.separated {
             self.separator.labels()

@@ -55,6 +55,8 @@ fn run_log(seq: &Path, log: &Path, args: &[&str]) -> Vec<Value> {
     if o.status.code() != Some(3) {
         ok(&o);
     }
+    // Every line is a record of the current format.
+    exograsp_runtime::record::read_log(log).unwrap();
     std::fs::read_to_string(log)
         .unwrap()
         .lines()

@@ -26,13 +26,15 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use exograsp_control::{EventKind, Phase, Reason};
 use exograsp_core::quantiles::percentile_sorted;
 use exograsp_runtime::log::Records;
+use exograsp_runtime::record::{FrameRecord, Record};
 use exograsp_runtime::source::SourceSpec;
 use exograsp_runtime::{RunLoop, RunOptions, Sinks};
+use exograsp_sim::truth::SequenceTruth;
 use exograsp_sim::{Category, GroundTruth, Protocol};
 use serde::Serialize;
-use serde_json::Value;
 
 use crate::error::EvalError;
 
@@ -261,11 +263,12 @@ fn load_truths(dir: &Path) -> Result<Vec<GroundTruth>, EvalError> {
 }
 
 /// A mode transition of the run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Transition {
     time_s: f64,
-    to: String,
-    reason: String,
+    to: Phase,
+    /// Driven by a fault (the supervisor's safe state, or a fault reason).
+    by_fault: bool,
 }
 
 /// Plays one sequence directory through the run loop and scores it.
@@ -287,6 +290,22 @@ pub fn evaluate_sequence(dir: &Path, cfg: &GraspEvalConfig) -> Result<SequenceOu
     options.tail_s = 0.0;
     options.script = None;
     options.duration_s = None;
+    let records = play(dir, &options)?;
+    // `SET/seq_NNN_OBJECT`: sequences of several sets keep apart.
+    let part = |p: Option<&Path>| {
+        p.and_then(Path::file_name)
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let name = match part(dir.parent()) {
+        set if set.is_empty() => part(Some(dir)),
+        set => format!("{set}/{}", part(Some(dir))),
+    };
+    Ok(score(name, &truths, &records, cfg.identity_gate_mm))
+}
+
+/// Runs the loop with `options` on the sequence `dir` to its end; the run's records.
+fn play(dir: &Path, options: &RunOptions) -> Result<Vec<Record>, EvalError> {
     let mut records = Records::default();
     let mut timeline = |_: &str| {};
     let mut stats = |_: &str| {};
@@ -302,100 +321,88 @@ pub fn evaluate_sequence(dir: &Path, cfg: &GraspEvalConfig) -> Result<SequenceOu
         .map_err(|e| set_error(dir, format!("{e:#}")))?;
     let mut run = |sinks: &mut Sinks<'_>| -> anyhow::Result<()> {
         let inbox = options.open_inbox(std::time::Instant::now())?;
-        RunLoop::new(&options, inbox, actuator.as_mut(), sinks)?.run(&Default::default())?;
+        RunLoop::new(options, inbox, actuator.as_mut(), sinks)?.run(&Default::default())?;
         Ok(())
     };
     run(&mut sinks).map_err(|e| set_error(dir, format!("{e:#}")))?;
-    // `SET/seq_NNN_OBJECT`: sequences of several sets keep apart.
-    let part = |p: Option<&Path>| {
-        p.and_then(Path::file_name)
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    };
-    let name = match part(dir.parent()) {
-        set if set.is_empty() => part(Some(dir)),
-        set => format!("{set}/{}", part(Some(dir))),
-    };
-    Ok(score(name, &truths, &records.0, cfg.identity_gate_mm))
+    Ok(records.0)
 }
 
-fn f64_at(v: &Value, key: &str) -> Option<f64> {
-    v.get(key).and_then(Value::as_f64)
+/// A run's records as the scoring reads them.
+struct RunView<'r> {
+    /// The frame records, in order.
+    frames: Vec<&'r FrameRecord>,
+    /// The mode transitions, in order.
+    transitions: Vec<Transition>,
+    /// The supervisor's faults, in order (their log names).
+    faults: Vec<String>,
 }
 
-fn centroid_of(frame: &Value) -> Option<[f64; 3]> {
-    let c = frame.get("target_centroid_mm")?.as_array()?;
-    Some([
-        c.first()?.as_f64()?,
-        c.get(1)?.as_f64()?,
-        c.get(2)?.as_f64()?,
-    ])
-}
+impl<'r> RunView<'r> {
+    fn of(records: &'r [Record]) -> Self {
+        let mut v = Self {
+            frames: Vec::new(),
+            transitions: Vec::new(),
+            faults: Vec::new(),
+        };
+        for r in records {
+            match r {
+                Record::Frame(f) => v.frames.push(f),
+                Record::Event(e) => match &e.event {
+                    EventKind::Mode { to, reason, .. } => v.transitions.push(Transition {
+                        time_s: e.time_s,
+                        to: *to,
+                        by_fault: matches!(reason, Reason::SafeState | Reason::Fault { .. }),
+                    }),
+                    EventKind::Fault { fault, .. } => v.faults.push(fault.name().to_string()),
+                    _ => {}
+                },
+                _ => {}
+            }
+        }
+        v
+    }
 
-/// Scores a run's records against the sequence's ground truth (pure).
-fn score(
-    sequence: String,
-    truths: &[GroundTruth],
-    records: &[Value],
-    gate_mm: f64,
-) -> SequenceOutcome {
-    let seq0 = truths.first().and_then(|g| g.sequence.as_ref());
-    let protocol = seq0.map_or(Protocol::Approach, |s| s.protocol);
-    let approached = seq0.and_then(|s| s.approached_object);
-    let object = approached
-        .and_then(|k| truths[0].objects.get(k))
-        .map(|o| o.name.clone());
-    let category = approached
-        .and_then(|k| truths[0].objects.get(k))
-        .map(|o| o.category);
-    let frames: Vec<&Value> = records.iter().filter(|r| r["type"] == "frame").collect();
-    let transitions: Vec<Transition> = records
-        .iter()
-        .filter(|r| r["type"] == "event" && r["event"]["event"] == "mode")
-        .map(|r| Transition {
-            time_s: f64_at(r, "time_s").unwrap_or(0.0),
-            to: r["event"]["to"].as_str().unwrap_or_default().to_string(),
-            reason: r["event"]["reason"]["code"]
-                .as_str()
-                .unwrap_or_default()
-                .to_string(),
-        })
-        .collect();
-    let faults: Vec<String> = records
-        .iter()
-        .filter(|r| r["type"] == "event" && r["event"]["event"] == "fault")
-        .filter_map(|r| r["event"]["fault"].as_str().map(str::to_string))
-        .collect();
-    // The last frame record at or before `t`.
-    let frame_at = |t: f64| {
-        frames
+    /// The last frame record at or before `t`.
+    fn frame_at(&self, t: f64) -> Option<&'r FrameRecord> {
+        self.frames
             .iter()
             .rev()
-            .find(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t + 1e-9))
+            .find(|f| f.time_s <= t + 1e-9)
             .copied()
-    };
-    let truth_of = |f: &Value| {
-        f.get("frame")
-            .and_then(Value::as_u64)
-            .and_then(|n| truths.get(n as usize))
-    };
-    let distance_at = |t: f64| {
-        frame_at(t)
-            .and_then(truth_of)
-            .and_then(|g| g.sequence.as_ref())
-            .map(|s| s.camera_to_object_mm)
-    };
-    let near_at = |t: f64| {
-        frame_at(t)
-            .and_then(truth_of)
-            .and_then(|g| g.sequence.as_ref())
-            .and_then(|s| s.near_surface_mm)
-    };
-    // The true object nearest a frame's target centroid, within the gate.
-    let object_at = |f: &Value| -> Option<usize> {
-        let c = centroid_of(f)?;
-        let gt = truth_of(f)?;
-        gt.objects
+    }
+
+    /// The times of the transitions into `to`.
+    fn entering(&self, to: Phase) -> impl DoubleEndedIterator<Item = (usize, &Transition)> + '_ {
+        self.transitions
+            .iter()
+            .enumerate()
+            .filter(move |(_, t)| t.to == to)
+    }
+}
+
+/// The ground truth of a sequence's frames, as the scoring looks it up.
+struct TruthView<'t> {
+    truths: &'t [GroundTruth],
+    /// [`GraspEvalConfig::identity_gate_mm`].
+    gate_mm: f64,
+}
+
+impl TruthView<'_> {
+    fn of(&self, f: &FrameRecord) -> Option<&GroundTruth> {
+        self.truths.get(usize::try_from(f.frame).ok()?)
+    }
+
+    fn sequence_of(&self, f: Option<&FrameRecord>) -> Option<&SequenceTruth> {
+        self.of(f?)?.sequence.as_ref()
+    }
+
+    /// The true object nearest a frame's target centroid (its visible centroid, else its
+    /// centre), within the gate.
+    fn object_at(&self, f: &FrameRecord) -> Option<usize> {
+        let c = f.target_centroid_mm?;
+        self.of(f)?
+            .objects
             .iter()
             .map(|o| {
                 let p = o.visible_centroid_mm.unwrap_or(o.centre_mm);
@@ -404,52 +411,115 @@ fn score(
                 (o.index, d)
             })
             .min_by(|a, b| a.1.total_cmp(&b.1))
-            .filter(|&(_, d)| d <= gate_mm)
+            .filter(|&(_, d)| d <= self.gate_mm)
             .map(|(k, _)| k)
-    };
-    // What a close at `t` was on: the object the grasp was locked on (the true object at the
-    // locked target's centroid in the first frame of the lock that shows it — near contact the
-    // camera is blind, and a tracker may follow other points there).
-    let close_on = |t_lock: f64, t_close: f64| -> Option<Option<usize>> {
-        let locked = frames
-            .iter()
-            .filter(|f| {
-                f64_at(f, "time_s").is_some_and(|ft| ft >= t_lock - 1e-9 && ft <= t_close + 1e-9)
-            })
-            .find(|f| f["target_locked"] == true && !f["target_cluster_id"].is_null())
-            .or_else(|| {
-                // The paper's rule has no lock: its target where last seen before the close.
-                frames
-                    .iter()
-                    .rev()
-                    .filter(|f| f64_at(f, "time_s").is_some_and(|ft| ft <= t_close + 1e-9))
-                    .find(|f| centroid_of(f).is_some() && !f["target_cluster_id"].is_null())
-            })?;
-        Some(object_at(locked))
-    };
-    let locks = transitions.iter().filter(|t| t.to == "armed").count() as u32;
-    let cancels = transitions
-        .windows(2)
-        .filter(|w| w[0].to == "armed" && w[1].to == "idle")
-        .count() as u32;
-    let close_idx: Vec<usize> = transitions
+    }
+}
+
+/// What the first close was on: `None` without a close; `Some(None)` on air; else the object
+/// the grasp was locked on — the true object at the locked target's centroid in the first frame
+/// of the lock that shows it (near contact the camera is blind, and a tracker may follow other
+/// points there); the paper's rule, which has no lock: its target where last seen before the
+/// close.
+fn first_close_on(run: &RunView<'_>, truth: &TruthView<'_>) -> Option<Option<usize>> {
+    let (_, close) = run.entering(Phase::Closing).next()?;
+    let t_close = close.time_s;
+    let t_lock = run
+        .entering(Phase::Armed)
+        .map(|(_, t)| t.time_s)
+        .rfind(|&t| t <= t_close + 1e-9)
+        .unwrap_or(t_close);
+    let shows_target = |f: &&&FrameRecord| f.target_cluster_id.is_some();
+    let locked = run
+        .frames
         .iter()
-        .enumerate()
-        .filter(|(_, t)| t.to == "closing")
-        .map(|(i, _)| i)
-        .collect();
-    let closes = close_idx.len() as u32;
-    let first_lock = transitions.iter().find(|t| t.to == "armed");
-    let first_close = close_idx.first().map(|&i| &transitions[i]);
-    let first_on = first_close.map(|c| {
-        let t_lock = transitions
-            .iter()
-            .filter(|t| t.to == "armed" && t.time_s <= c.time_s + 1e-9)
-            .map(|t| t.time_s)
-            .next_back()
-            .unwrap_or(c.time_s);
-        close_on(t_lock, c.time_s).flatten()
-    });
+        .filter(|f| f.time_s >= t_lock - 1e-9 && f.time_s <= t_close + 1e-9)
+        .filter(shows_target)
+        .find(|f| f.target_locked)
+        .or_else(|| {
+            run.frames
+                .iter()
+                .rev()
+                .filter(|f| f.time_s <= t_close + 1e-9)
+                .filter(shows_target)
+                .find(|f| f.target_centroid_mm.is_some())
+        });
+    Some(locked.and_then(|f| truth.object_at(f)))
+}
+
+/// After the first close: contact (Holding) and how the hold ended.
+struct Hold {
+    /// When the glove reached Holding, s.
+    contact_s: Option<f64>,
+    /// The hold ended by a fault.
+    dropped: bool,
+    /// The glove holding in the last frame the hand still holds the object, the hold not ended
+    /// by a fault: the release is the system's (hold time), the wearer's, or the end of the
+    /// sequence.
+    held_to_release: bool,
+}
+
+fn hold_after_first_close(run: &RunView<'_>, truth: &TruthView<'_>) -> Hold {
+    let after: &[Transition] = run
+        .entering(Phase::Closing)
+        .next()
+        .map_or(&[], |(i, _)| &run.transitions[i + 1..]);
+    let holding = after
+        .iter()
+        .take_while(|t| t.to != Phase::Closing)
+        .position(|t| t.to == Phase::Holding);
+    let hold_end = holding.and_then(|h| after.get(h + 1));
+    let dropped = hold_end.is_some_and(|t| t.by_fault);
+    let last_held_frame = run
+        .frames
+        .iter()
+        .rev()
+        .find(|f| truth.sequence_of(Some(f)).is_some_and(|s| s.held));
+    Hold {
+        contact_s: holding.map(|h| after[h].time_s),
+        dropped,
+        held_to_release: holding.is_some()
+            && !dropped
+            && last_held_frame.is_some_and(|f| f.phase == Phase::Holding)
+            && hold_end.is_none_or(|t| t.to == Phase::Releasing),
+    }
+}
+
+/// Closes that should not have happened (see the module documentation).
+fn unwanted_closes(protocol: Protocol, closes: u32, closed_on_approached: bool) -> u32 {
+    match protocol {
+        Protocol::Approach => 0,
+        Protocol::Grasp => {
+            closes.saturating_sub(1) + u32::from(closes > 0 && !closed_on_approached)
+        }
+        _ => closes,
+    }
+}
+
+/// Scores a run's records against the sequence's ground truth (pure), in the steps of the
+/// module documentation: closes and what the first was on, the grasp, unwanted closes, true
+/// distances.
+fn score(
+    sequence: String,
+    truths: &[GroundTruth],
+    records: &[Record],
+    gate_mm: f64,
+) -> SequenceOutcome {
+    let run = RunView::of(records);
+    let truth = TruthView { truths, gate_mm };
+    let seq0 = truths.first().and_then(|g| g.sequence.as_ref());
+    let protocol = seq0.map_or(Protocol::Approach, |s| s.protocol);
+    let approached = seq0.and_then(|s| s.approached_object);
+    let approached_truth = approached.and_then(|k| truths[0].objects.get(k));
+    // Closes, and what the first was on.
+    let locks = run.entering(Phase::Armed).count() as u32;
+    let cancels = run
+        .transitions
+        .windows(2)
+        .filter(|w| w[0].to == Phase::Armed && w[1].to == Phase::Idle)
+        .count() as u32;
+    let closes = run.entering(Phase::Closing).count() as u32;
+    let first_on = first_close_on(&run, &truth);
     let closed_on_approached = matches!((first_on, approached), (Some(Some(k)), Some(a)) if k == a);
     let first_close_on = first_on.map(|on| match on {
         Some(k) => truths[0]
@@ -458,44 +528,22 @@ fn score(
             .map_or_else(|| format!("object {k}"), |o| o.name.clone()),
         None => "air".to_string(),
     });
-    // After the first close: contact (Holding), then how the hold ended.
-    let after: &[Transition] = close_idx.first().map_or(&[], |&i| &transitions[i + 1..]);
-    let holding = after
-        .iter()
-        .take_while(|t| t.to != "closing")
-        .position(|t| t.to == "holding");
-    let contact = holding.is_some();
-    let hold_end = holding.and_then(|h| after.get(h + 1));
-    let released_by_fault = |t: &Transition| t.reason == "safe_state" || t.reason.contains("fault");
-    let dropped = hold_end.is_some_and(released_by_fault);
-    // Held through the protocol: the glove holding in the last frame the hand is still
-    // holding the object (palm-down, else lift or hold), and the hold not ended by a fault;
-    // the release is the system's (hold time), the wearer's, or the end of the sequence.
-    let last_held_frame = frames.iter().rev().find(|f| {
-        truth_of(f)
-            .and_then(|g| g.sequence.as_ref())
-            .is_some_and(|s| s.held)
-    });
-    let held_to_release = contact
-        && !dropped
-        && last_held_frame.is_some_and(|f| f["phase"] == "holding")
-        && hold_end.is_none_or(|t| t.to == "releasing");
+    // The grasp.
+    let hold = hold_after_first_close(&run, &truth);
+    let contact = hold.contact_s.is_some();
     let grasp_expected = protocol.grasp_expected();
-    let grasped = grasp_expected && closed_on_approached && contact && held_to_release;
-    let unwanted_closes = match protocol {
-        Protocol::Approach => 0,
-        Protocol::Grasp => {
-            closes.saturating_sub(1) + u32::from(closes > 0 && !closed_on_approached)
-        }
-        _ => closes,
-    };
-    let distractors = truths[0].objects.len().saturating_sub(1);
+    // True distances at the first lock, the first close and the contact.
+    let lock_s = run.entering(Phase::Armed).next().map(|(_, t)| t.time_s);
+    let close_s = run.entering(Phase::Closing).next().map(|(_, t)| t.time_s);
+    let at = |t: Option<f64>| truth.sequence_of(run.frame_at(t?));
+    let distance_at = |t| at(t).map(|s| s.camera_to_object_mm);
+    let near_at = |t| at(t).and_then(|s| s.near_surface_mm);
     SequenceOutcome {
         sequence,
         protocol,
-        object,
-        category,
-        distractors,
+        object: approached_truth.map(|o| o.name.clone()),
+        category: approached_truth.map(|o| o.category),
+        distractors: truths[0].objects.len().saturating_sub(1),
         grasp_expected,
         locks,
         cancels,
@@ -503,10 +551,10 @@ fn score(
         first_close_on,
         closed_on_approached,
         contact,
-        held_to_release,
-        dropped,
-        grasped,
-        unwanted_closes,
+        held_to_release: hold.held_to_release,
+        dropped: hold.dropped,
+        grasped: grasp_expected && closed_on_approached && contact && hold.held_to_release,
+        unwanted_closes: unwanted_closes(protocol, closes, closed_on_approached),
         source_set: seq0
             .and_then(|s| s.source.as_deref())
             .map_or("sim", |s| s.split('/').next().unwrap_or(s))
@@ -516,17 +564,13 @@ fn score(
         size_band: seq0
             .and_then(|s| s.object_extent_mm)
             .map(|e| size_band(e).to_string()),
-        lock_near_mm: first_lock.and_then(|t| near_at(t.time_s)),
-        close_near_mm: first_close.and_then(|t| near_at(t.time_s)),
-        contact_near_mm: holding
-            .and_then(|h| after.get(h))
-            .and_then(|t| near_at(t.time_s)),
-        lock_distance_mm: first_lock.and_then(|t| distance_at(t.time_s)),
-        close_distance_mm: first_close.and_then(|t| distance_at(t.time_s)),
-        contact_distance_mm: holding
-            .and_then(|h| after.get(h))
-            .and_then(|t| distance_at(t.time_s)),
-        faults,
+        lock_near_mm: near_at(lock_s),
+        close_near_mm: near_at(close_s),
+        contact_near_mm: near_at(hold.contact_s),
+        lock_distance_mm: distance_at(lock_s),
+        close_distance_mm: distance_at(close_s),
+        contact_distance_mm: distance_at(hold.contact_s),
+        faults: run.faults,
     }
 }
 

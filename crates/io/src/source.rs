@@ -125,7 +125,7 @@ pub trait DepthSource {
 }
 
 /// Counters of a live stream, for logs and the end-of-run summary.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct StreamStats {
     /// Frames handed on.
     pub delivered: u64,

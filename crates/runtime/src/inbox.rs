@@ -29,7 +29,7 @@ pub struct Delivered {
 }
 
 /// Counters of the delivery.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct InboxStats {
     /// Frames read from the source.
     pub read: u64,

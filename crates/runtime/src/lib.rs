@@ -42,6 +42,7 @@ pub mod detect;
 pub mod inbox;
 pub mod inject;
 pub mod log;
+pub mod record;
 pub mod source;
 pub mod stats;
 pub mod timeline;
@@ -57,7 +58,7 @@ use exograsp_control::{
 };
 use exograsp_core::{DetectConfig, Detection, Detector};
 use exograsp_io::clock::WallClock;
-use serde_json::{json, Value};
+use record::Record;
 
 use actuator::{Actuator, ActuatorSpec, Reading, Released, DEFAULT_OBJECT_EXTENT_MM};
 pub use config::{ConfigError, ConfigSources, DetectorSources, RunConfig};
@@ -329,14 +330,6 @@ impl Outcome {
     }
 }
 
-fn phase_name(p: Phase) -> Value {
-    serde_json::to_value(p).unwrap_or(Value::Null)
-}
-
-fn sup_name(s: SupervisorState) -> Value {
-    serde_json::to_value(s).unwrap_or(Value::Null)
-}
-
 /// Output sinks of a run.
 pub struct Sinks<'a> {
     /// The records of the run (the JSON-lines `--log`, or memory).
@@ -350,9 +343,9 @@ pub struct Sinks<'a> {
 }
 
 impl Sinks<'_> {
-    fn log(&mut self, v: Value) -> anyhow::Result<()> {
+    fn log(&mut self, r: Record) -> anyhow::Result<()> {
         match self.log.as_deref_mut() {
-            Some(l) => l.write(&v),
+            Some(l) => l.write(&r),
             None => Ok(()),
         }
     }
@@ -442,16 +435,21 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         );
         let controller = Controller::new(options.controller.clone())?;
         let detector = Detector::new(options.detect.clone())?;
-        sinks.log(json!({
-            "type": "start",
-            "source": options.source_label(),
-            "actuator": actuator.describe(),
-            "mode": mode,
-            "time": if options.virtual_time { "virtual" } else { "real" },
-            "tick_hz": options.tick_hz,
-            "control": options.controller,
-            "detect": options.detect,
-        }))?;
+        sinks.log(Record::Start(Box::new(record::Start {
+            version: record::LOG_VERSION,
+            source: options.source_label(),
+            actuator: actuator.describe(),
+            mode,
+            time: if options.virtual_time {
+                "virtual"
+            } else {
+                "real"
+            }
+            .to_string(),
+            tick_hz: options.tick_hz,
+            control: options.controller.clone(),
+            detect: Some(options.detect.clone()),
+        })))?;
         let player = options
             .script
             .as_ref()
@@ -604,8 +602,10 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         let delivery = inbox.stats();
         for e in &poll.errors {
             self.st.frame_errors += 1;
-            self.sinks
-                .log(json!({"type": "source_error", "time_s": now_s, "message": e}))?;
+            self.sinks.log(Record::SourceError(record::SourceError {
+                time_s: now_s,
+                message: e.clone(),
+            }))?;
             (self.sinks.timeline)(&timeline::line(now_s, None, &format!("source error: {e}")));
         }
         Ok(match poll.ended {
@@ -629,11 +629,10 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             .injector
             .update(now_s, self.st.phase.0, self.st.phase.1)
         {
-            self.sinks.log(json!({
-                "type": "inject",
-                "time_s": s.time_s,
-                "until_s": s.until_s,
-                "kind": s.kind,
+            self.sinks.log(Record::Inject(record::Inject {
+                time_s: s.time_s,
+                until_s: s.until_s,
+                kind: s.kind.to_string(),
             }))?;
             (self.sinks.timeline)(&timeline::line(
                 now_s,
@@ -700,8 +699,10 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 Err(e) => {
                     self.st.frame_errors += 1;
                     let msg = format!("{}: {e}", f.origin);
-                    self.sinks
-                        .log(json!({"type": "source_error", "time_s": now_s, "message": msg}))?;
+                    self.sinks.log(Record::SourceError(record::SourceError {
+                        time_s: now_s,
+                        message: msg.clone(),
+                    }))?;
                     (self.sinks.timeline)(&timeline::line(now_s, Some(f.frame_number), &msg));
                     None
                 }
@@ -883,40 +884,37 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
             ) {
                 (self.sinks.timeline)(&l);
             }
-            self.sinks.log(json!({
-                "type": "frame",
-                "time_s": now_s,
-                "frame": number,
-                "status": det.status,
-                "target_track_id": target.and_then(|t| t.track_id),
-                "target_cluster_id": target.map_or(det.target.map(|t| t.id), |t| t.cluster_id),
-                "target_centroid_mm": target.map_or(det.target.map(|t| t.centroid_mm), |t| {
-                    Some(t.centroid_mm)
-                }),
-                "target_locked": target.is_some_and(|t| t.locked),
-                "target_distance_mm": out.state.target_distance_mm,
-                "tau_mm": out.state.tau_mm,
-                "phase": phase_name(out.state.mode.phase),
-                "supervisor": sup_name(out.state.supervisor),
-                "command": out.servo_command,
-                "closure": out.state.closure,
-                "force_n": force_n,
-                "latency_ms": latency_ms,
-                "processing_ms": processing_ms,
-                "truth": truth,
+            self.sinks.log(Record::Frame(record::FrameRecord {
+                time_s: now_s,
+                frame: number,
+                status: det.status,
+                target_track_id: target.and_then(|t| t.track_id),
+                target_cluster_id: target.map_or(det.target.map(|t| t.id), |t| t.cluster_id),
+                target_centroid_mm: target
+                    .map_or(det.target.map(|t| t.centroid_mm), |t| Some(t.centroid_mm)),
+                target_locked: target.is_some_and(|t| t.locked),
+                target_near_mm: None,
+                target_distance_mm: out.state.target_distance_mm,
+                tau_mm: out.state.tau_mm,
+                phase: out.state.mode.phase,
+                supervisor: out.state.supervisor,
+                command: out.servo_command,
+                closure: out.state.closure,
+                force_n,
+                latency_ms,
+                processing_ms,
+                truth: truth.map(record::TruthRecord::from),
             }))?;
         }
         for ev in &out.events {
-            let kind = serde_json::to_value(&ev.kind)?;
-            self.sinks.log(json!({
-                "type": "event",
-                "time_s": ev.time_s,
-                "frame": ev.frame,
-                "phase": phase_name(out.state.mode.phase),
-                "supervisor": sup_name(out.state.supervisor),
-                "command": out.servo_command,
-                "target_distance_mm": out.state.target_distance_mm,
-                "event": kind,
+            self.sinks.log(Record::Event(record::EventRecord {
+                time_s: ev.time_s,
+                frame: ev.frame,
+                phase: out.state.mode.phase,
+                supervisor: out.state.supervisor,
+                command: out.servo_command,
+                target_distance_mm: out.state.target_distance_mm,
+                event: ev.kind.clone(),
             }))?;
             if is_sup(&ev) {
                 continue;
@@ -960,20 +958,20 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         } else {
             self.actuator.release(now_s).map_err(|e| format!("{e:#}"))
         };
-        let mut log_result = self.sinks.log(json!({
-            "type": "shutdown",
-            "time_s": now_s,
-            "reason": end.code(),
-            "detail": end.detail(),
+        let mut log_result = self.sinks.log(Record::Shutdown(record::Shutdown {
+            time_s: now_s,
+            reason: end.code().to_string(),
+            detail: end.detail().map(str::to_string),
         }));
         let rel_text = match &released {
             Ok(r) => {
-                let _ = self.sinks.log(json!({
-                    "type": "released",
-                    "time_s": now_s + r.took_s,
-                    "open": r.open,
-                    "closure": r.closure,
-                    "took_s": r.took_s,
+                let _ = self.sinks.log(Record::Released(record::Released {
+                    time_s: now_s + r.took_s,
+                    open: r.open,
+                    outcome: record::ReleaseOutcome::Done {
+                        closure: r.closure,
+                        took_s: r.took_s,
+                    },
                 }));
                 format!(
                     "{}{} in {:.1} s",
@@ -988,9 +986,11 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
                 )
             }
             Err(e) => {
-                let _ = self
-                    .sinks
-                    .log(json!({"type": "released", "time_s": now_s, "open": false, "error": e}));
+                let _ = self.sinks.log(Record::Released(record::Released {
+                    time_s: now_s,
+                    open: false,
+                    outcome: record::ReleaseOutcome::Failed { error: e.clone() },
+                }));
                 format!("release FAILED: {e}")
             }
         };
@@ -999,11 +999,10 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         let release_unconfirmed = !released.as_ref().is_ok_and(|r| r.open);
         if release_unconfirmed {
             self.st.faulted = true;
-            let _ = self.sinks.log(json!({
-                "type": "alarm",
-                "time_s": now_s,
-                "alarm": "release_not_confirmed",
-                "detail": rel_text,
+            let _ = self.sinks.log(Record::Alarm(record::Alarm {
+                time_s: now_s,
+                alarm: "release_not_confirmed".to_string(),
+                detail: rel_text.clone(),
             }));
         }
         (self.sinks.timeline)(&timeline::line(
@@ -1013,11 +1012,10 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         ));
         let summary = self.st.stats.summary(delivery, now_s);
         if log_result.is_ok() {
-            log_result = self.sinks.log(json!({
-                "type": "end",
-                "closes": self.st.closes,
-                "faulted": self.st.faulted,
-                "summary": summary,
+            log_result = self.sinks.log(Record::End(record::End {
+                closes: self.st.closes,
+                faulted: self.st.faulted,
+                summary: summary.clone(),
             }));
         }
         let flushed = self.sinks.flush();

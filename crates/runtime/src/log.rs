@@ -1,18 +1,7 @@
 //! The JSON-lines event log of `exograsp run` (`--log FILE`).
 //!
-//! One object per line, each with a `"type"`:
-//!
-//! | type | when | fields |
-//! |---|---|---|
-//! | `start` | first line | `source`, `actuator`, `mode`, `time` (`virtual`/`real`), `tick_hz`, `control` (the controller configuration), `detect` (the detector configuration) |
-//! | `frame` | every processed frame | `time_s`, `frame`, `status`, `target_track_id`, `target_cluster_id`, `target_centroid_mm` (camera frame, mm; the controller's target — eq. 14's or the intent rule's lock — else the detector's eq. 14 target), `target_locked`, `target_distance_mm`, `tau_mm`, `phase`, `supervisor`, `command`, `closure`, `force_n`, `latency_ms`, `truth` (simulator only) |
-//! | `event` | every controller event | `time_s`, `frame`, `phase`, `supervisor`, `command`, `target_distance_mm`, `event` (the event with its reason) |
-//! | `inject` | an injected fault starts (`--inject`) | `time_s`, `until_s`, `kind` |
-//! | `source_error` | a frame the source could not deliver | `time_s`, `message` |
-//! | `shutdown` | the loop ends | `time_s`, `reason` (`end_of_stream`, `script_end`, `duration`, `stopped`, `signal`, `source_failed`, `error`), `detail` |
-//! | `released` | the glove is open after the shutdown | `time_s`, `open`, `closure`, `took_s` |
-//! | `alarm` | the release at the end was not confirmed | `time_s`, `alarm` (`release_not_confirmed`), `detail` |
-//! | `end` | last line | the run summary (frames, drops, a live camera's counters, latency percentiles, stage medians) |
+//! One JSON object per line, each a [`Record`] (`crate::record`: the types, the format's
+//! version and the schema, `docs/run-log.md`); [`crate::record::read_log`] reads a log back.
 //!
 //! The file is created new (an existing file is refused unless overwriting is asked for),
 //! flushed after every frame and on every exit path.
@@ -22,23 +11,24 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use serde_json::Value;
+
+use crate::record::Record;
 
 /// Where the run's records go: the JSON-lines file ([`EventLog`]) or memory ([`Records`]).
 pub trait RecordSink {
     /// Appends one record.
-    fn write(&mut self, v: &Value) -> anyhow::Result<()>;
+    fn write(&mut self, r: &Record) -> anyhow::Result<()>;
     /// Makes what was written durable (a file: flushed).
     fn flush(&mut self) -> anyhow::Result<()>;
 }
 
 /// Records kept in memory (evaluations, tests).
 #[derive(Debug, Clone, Default)]
-pub struct Records(pub Vec<Value>);
+pub struct Records(pub Vec<Record>);
 
 impl RecordSink for Records {
-    fn write(&mut self, v: &Value) -> anyhow::Result<()> {
-        self.0.push(v.clone());
+    fn write(&mut self, r: &Record) -> anyhow::Result<()> {
+        self.0.push(r.clone());
         Ok(())
     }
     fn flush(&mut self) -> anyhow::Result<()> {
@@ -81,8 +71,8 @@ impl EventLog {
 
 impl RecordSink for EventLog {
     /// Appends one line.
-    fn write(&mut self, v: &Value) -> anyhow::Result<()> {
-        serde_json::to_writer(&mut self.out, v)
+    fn write(&mut self, r: &Record) -> anyhow::Result<()> {
+        serde_json::to_writer(&mut self.out, r)
             .map_err(anyhow::Error::from)
             .and_then(|()| self.out.write_all(b"\n").map_err(anyhow::Error::from))
             .with_context(|| format!("writing the log {}", self.path.display()))

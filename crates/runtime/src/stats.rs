@@ -21,7 +21,7 @@ pub struct Stats {
 }
 
 /// Medians of the detector's stages, ms.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct StageMedians {
     /// Step 1.
     pub cloud: f64,
@@ -40,7 +40,7 @@ pub struct StageMedians {
 }
 
 /// The run summary.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
     /// Frames processed (detected and fed to the controller).
     pub frames_processed: u64,

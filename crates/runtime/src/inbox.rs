@@ -206,6 +206,17 @@ impl ThreadInbox {
         stall_after: Option<u64>,
         start: Instant,
     ) -> anyhow::Result<Self> {
+        Self::spawn_opening(move || open(&spec, fps, looping), stall_after, start)
+    }
+
+    /// [`ThreadInbox::spawn`] with the feed opened by `open_feed` in the producer thread. A
+    /// panic of the producer is not lost: opening, it is this function's error; later, the end
+    /// of the stream, with the panic's message ([`Poll::ended`]).
+    pub fn spawn_opening(
+        open_feed: impl FnOnce() -> Result<Feed, SourceError> + Send + 'static,
+        stall_after: Option<u64>,
+        start: Instant,
+    ) -> anyhow::Result<Self> {
         let shared = Arc::new(Shared {
             slot: Mutex::new(Slot::default()),
             ready: Condvar::new(),
@@ -216,28 +227,49 @@ impl ThreadInbox {
         let thread = std::thread::Builder::new()
             .name("exograsp-frames".into())
             .spawn(move || {
-                let mut feed = match open(&spec, fps, looping) {
-                    Ok(f) => {
-                        let _ = opened_tx.send(Ok(()));
-                        f
-                    }
-                    Err(e) => {
-                        let _ = opened_tx.send(Err(format!("{e:#}")));
-                        return;
-                    }
-                };
-                produce(&sh, &mut feed, stall_after, start);
+                let run = std::panic::AssertUnwindSafe(|| {
+                    let mut feed = match open_feed() {
+                        Ok(f) => {
+                            let _ = opened_tx.send(Ok(()));
+                            f
+                        }
+                        Err(e) => {
+                            let _ = opened_tx.send(Err(format!("{e:#}")));
+                            return;
+                        }
+                    };
+                    produce(&sh, &mut feed, stall_after, start);
+                });
+                if let Err(payload) = std::panic::catch_unwind(run) {
+                    let mut slot = sh.lock();
+                    slot.ended = Some(Err(format!(
+                        "the frame producer panicked: {}",
+                        panic_message(payload.as_ref())
+                    )));
+                    drop(slot);
+                    sh.ready.notify_all();
+                }
             })?;
-        match opened_rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => {
-                let _ = thread.join();
-                anyhow::bail!("{e}");
-            }
-            Err(_) => {
-                let _ = thread.join();
-                anyhow::bail!("the frame producer thread ended before opening the source");
-            }
+        // The thread catches its own panics (reported in the mailbox), so joining it cannot
+        // lose one.
+        let opened = opened_rx.recv();
+        let failed = match opened {
+            Ok(Ok(())) => None,
+            Ok(Err(e)) => Some(e),
+            Err(_) => Some(
+                shared
+                    .lock()
+                    .ended
+                    .clone()
+                    .and_then(Result::err)
+                    .unwrap_or_else(|| {
+                        "the frame producer thread ended before opening the source".into()
+                    }),
+            ),
+        };
+        if let Some(e) = failed {
+            let _ = thread.join();
+            anyhow::bail!("{e}");
         }
         Ok(Self {
             shared,
@@ -346,10 +378,20 @@ impl Inbox for ThreadInbox {
     }
 }
 
+/// The message of a panic's payload (a `&str` or `String`, as `panic!` makes).
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(a panic without a message)".into())
+}
+
 impl Drop for ThreadInbox {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::SeqCst);
         if let Some(t) = self.thread.take() {
+            // Not a lost panic: the thread catches its own (see `spawn_opening`).
             let _ = t.join();
         }
     }
@@ -425,6 +467,55 @@ mod tests {
         fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
             self.0.next_frame()
         }
+    }
+
+    /// A source that panics reading its `n`-th frame.
+    struct Panics(u64);
+
+    impl DepthSource for Panics {
+        fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
+            assert!(self.0 > 0, "the decoder hit a bug");
+            self.0 -= 1;
+            FakeCamera { sent: 0 }.next_frame()
+        }
+    }
+
+    #[test]
+    fn a_panicking_producer_ends_the_stream_with_its_message() {
+        let start = Instant::now();
+        let mut inbox = ThreadInbox::spawn_opening(
+            || Ok(Feed::new(Box::new(Panics(2)), Some(100.0))),
+            None,
+            start,
+        )
+        .unwrap();
+        let deadline = start + Duration::from_secs(10);
+        let ended = loop {
+            let poll = inbox.poll(0.0);
+            if let Some(e) = poll.ended {
+                break e;
+            }
+            assert!(Instant::now() < deadline, "the stream never ended");
+            inbox.wait(Instant::now() + Duration::from_millis(50));
+        };
+        let e = ended.unwrap_err();
+        assert!(
+            e.contains("the frame producer panicked: the decoder hit a bug"),
+            "{e}"
+        );
+        // Opening: the error of the spawn.
+        let e = ThreadInbox::spawn_opening(
+            || -> Result<Feed, SourceError> { panic!("no such camera") },
+            None,
+            Instant::now(),
+        )
+        .err()
+        .unwrap()
+        .to_string();
+        assert!(
+            e.contains("the frame producer panicked: no such camera"),
+            "{e}"
+        );
     }
 
     #[test]

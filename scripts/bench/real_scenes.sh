@@ -59,7 +59,7 @@ timing="$root/target/release/examples/detect_timing"
 echo "== uptime: $(uptime)"
 echo "== detector: Detector::detect, default configuration, ${pin[*]:-unpinned}, repeat $repeat, warm-up $warmup"
 OMP_NUM_THREADS=1 "${pin[@]}" "$timing" --repeat "$repeat" --warmup "$warmup" \
-  --json "$out/detector.json" "${sets[@]}"
+  --out "$out/detector.json" "${sets[@]}"
 
 lccp_bin=""
 if lccp_bin="$(scripts/peers/lccp/build.sh "$root/target/peers/lccp" 2>"$out/lccp_build.log" | tail -n 1)" \
@@ -111,12 +111,12 @@ EOF
 
 if [[ -n "$mosd" ]]; then
   echo "== accuracy on $mosd (exograsp eval accuracy --labels mosd)"
-  "$exograsp" eval accuracy --labels mosd "$mosd" --json "$out/accuracy_ours.json" --overwrite \
+  "$exograsp" eval accuracy --labels mosd "$mosd" --out "$out/accuracy_ours.json" --overwrite \
     --format json >/dev/null
   reports=("ours=$out/accuracy_ours.json")
   if [[ -n "$lccp_bin" ]]; then
     "$exograsp" eval accuracy --labels mosd "$mosd" --predicted-labels "$out/lccp/mosd" \
-      --json "$out/accuracy_lccp.json" --overwrite --format json >/dev/null
+      --out "$out/accuracy_lccp.json" --overwrite --format json >/dev/null
     reports+=("LCCP=$out/accuracy_lccp.json")
   fi
   python3 - "${reports[@]}" <<'EOF'

@@ -64,12 +64,12 @@ gen approach approach --seed 1
 gen approach_x3 approach --seed 3 --sequences 3
 gen approach_clutter approach --seed 1 --distractors 1-4
 for s in scenes_seed11 scenes scenes_seed1; do
-  "$bin" eval accuracy "$out/$s" --json "$out/$s.accuracy.json" --overwrite "$@"
+  "$bin" eval accuracy "$out/$s" --out "$out/$s.accuracy.json" --overwrite "$@"
 done
 for s in approach approach_x3 approach_clutter; do
-  "$bin" eval rsr "$out/$s" --json "$out/$s.rsr.json" --overwrite "$@"
+  "$bin" eval rsr "$out/$s" --out "$out/$s.rsr.json" --overwrite "$@"
 done
 mosd=../shared/data/labelled/mosd_learn
 if [[ -d "$mosd" ]]; then
-  "$bin" eval accuracy --labels mosd "$mosd" --json "$out/mosd.json" --overwrite "$@"
+  "$bin" eval accuracy --labels mosd "$mosd" --out "$out/mosd.json" --overwrite "$@"
 fi

@@ -108,13 +108,13 @@ done
 echo "== uptime: $(uptime)"
 echo "== detector timing: ${pin[*]:-unpinned}, repeat $repeat, warm-up $warmup ${SET:+(--set $SET)}"
 OMP_NUM_THREADS=1 "${pin[@]}" "$timing" --repeat "$repeat" --warmup "$warmup" \
-  "${sets_args[@]}" --json "$out/timing.json" "${dirs[@]}"
+  "${sets_args[@]}" --out "$out/timing.json" "${dirs[@]}"
 
 for i in "${!names[@]}"; do
   key="$(echo "${names[$i]}" | tr ' A-Z' '_a-z')"
   if [[ "${labelled[$i]}" == mosd ]]; then
     "$exograsp" eval accuracy --labels mosd "${dirs[$i]}" "${sets_args[@]}" \
-      --json "$out/$key.accuracy.json" --overwrite --format json >/dev/null
+      --out "$out/$key.accuracy.json" --overwrite --format json >/dev/null
   fi
   # Every frame's detection (status, plane, clusters).
   "$exograsp" detect "${sets_args[@]}" "${dirs[$i]}" >"$out/$key.detect.jsonl" || true
@@ -132,7 +132,7 @@ if [[ "$lccp" == 1 ]]; then
         --out "$out/lccp/$key" "${dirs[$i]}" 2>"$out/lccp_$key.log"
       if [[ "${labelled[$i]}" == mosd ]]; then
         "$exograsp" eval accuracy --labels mosd "${dirs[$i]}" --predicted-labels "$out/lccp/$key" \
-          --json "$out/$key.lccp.accuracy.json" --overwrite --format json >/dev/null
+          --out "$out/$key.lccp.accuracy.json" --overwrite --format json >/dev/null
       fi
     done
   else

@@ -24,7 +24,7 @@ echo "== build (release)" >&2
 cargo build --release -q -p exograsp --bin exograsp
 exograsp="$root/target/release/exograsp"
 
-common=(--width 320 --height 240 --min-visible-px 270 --reach-s 2.5..3.5 --lift-s 0.8
+common=(--width 320 --height 240 --min-target-px 270 --reach-s 2.5..3.5 --lift-s 0.8
   --palm-down-s 1 --per-capture 1 --threads 2 --overwrite)
 
 # fixture NAME PROTOCOL SEED CAPTURE [ARGS...]: OUT/NAME, one sequence drawn with SEED.

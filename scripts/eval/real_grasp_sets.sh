@@ -132,7 +132,7 @@ gen() {
   echo "== $set" >&2
   "$exograsp" sim approach --from-real "$caps/${source}_$half" --source-name "$source" \
     --protocol "$protocol" --seed "$seed" --threads "$threads" --width "$width" --height "$height" \
-    --min-visible-px "$min_visible" --out "$set" --overwrite "$@"
+    --min-target-px "$min_visible" --out "$set" --overwrite "$@"
 }
 
 for half in dev val; do

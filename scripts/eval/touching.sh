@@ -35,7 +35,7 @@ for layout in $layouts; do
       "$bin" sim scenes --layout "$layout" --object-set all --count "$count" --seed "$seed" \
         --out "$set_dir"
     fi
-    "$bin" eval accuracy "$set_dir" --json "$set_dir.accuracy.json" --overwrite "$@" \
+    "$bin" eval accuracy "$set_dir" --out "$set_dir.accuracy.json" --overwrite "$@" \
       >"$set_dir.accuracy.txt"
     # One TSV line from the table: layout seed frames correct with_target recalled evaluated
     # contact_split contact_scored contact_pairs stack_split stack_scored stack_pairs

@@ -4,9 +4,9 @@
 set -euo pipefail
 BIN=${EXOGRASP:-target/debug/exograsp}
 OUT=examples/study
-"$BIN" study simulate --seed 1 --participants 10 --out "$OUT/trials.csv" \
-  --participants-out "$OUT/participants.csv" --rom-out "$OUT/rom_angles.csv" --overwrite
-"$BIN" study plan --participants 10 --seed 1 --out "$OUT/plan.csv" --overwrite
-"$BIN" study report "$OUT/trials.csv" --participants "$OUT/participants.csv" --out "$OUT/report" --overwrite
+"$BIN" study simulate --seed 1 --participant-count 10 --out "$OUT/trials.csv" \
+  --participant-table-out "$OUT/participants.csv" --rom-out "$OUT/rom_angles.csv" --overwrite
+"$BIN" study plan --participant-count 10 --seed 1 --out "$OUT/plan.csv" --overwrite
+"$BIN" study report "$OUT/trials.csv" --participant-table "$OUT/participants.csv" --out "$OUT/report" --overwrite
 "$BIN" study rom "$OUT/rom_angles.csv" --out "$OUT/rom" --overwrite > /dev/null
 "$BIN" study table1 > "$OUT/table1_consistency.md"

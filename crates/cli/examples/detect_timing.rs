@@ -1,12 +1,12 @@
 //! Per-frame speed of `Detector::detect` on folders of real depth frames: every frame loaded
 //! first (no file I/O in the timed region), `--warmup` passes over the set, then each frame
 //! detected `--repeat` times in a row; every call is one sample. Prints, per set, the median,
-//! p99 (nearest rank) and largest time per frame as a table and, with `--json FILE`, as JSON.
+//! p99 (nearest rank) and largest time per frame as a table and, with `--out FILE`, as JSON.
 //!
 //! One thread; pin it to one core with `taskset -c 0` (`scripts/bench/real_scenes.sh` does).
 //!
 //! `cargo run --release -p exograsp --example detect_timing -- [--repeat R] [--warmup W]
-//! [--set KEY=VALUE]... [--json FILE] DIR...`
+//! [--set KEY=VALUE]... [--out FILE] DIR...`
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -35,7 +35,7 @@ struct Args {
     preset: Option<String>,
     /// Write the figures as JSON here (replaced if it exists).
     #[arg(long, value_name = "FILE")]
-    json: Option<PathBuf>,
+    out: Option<PathBuf>,
     /// Colour beside the frames (`auto`, `off`, `require`), as for `exograsp detect --color`; it
     /// is handed to the detector (timed with it) when the detector's colour step is on.
     #[arg(long, default_value = "auto")]
@@ -132,7 +132,7 @@ fn main() -> anyhow::Result<()> {
             "per_frame": per_frame,
         }));
     }
-    if let Some(p) = &a.json {
+    if let Some(p) = &a.out {
         let v = serde_json::json!({ "settings": a.set, "preset": a.preset, "sets": sets });
         std::fs::write(p, serde_json::to_string_pretty(&v)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;

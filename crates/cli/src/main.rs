@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use exograsp_runtime::detect::render_error;
 
 mod cmd;
+mod deprecated;
 mod viz;
 
 /// Point-cloud grasping for a soft hand exoskeleton.
@@ -50,7 +51,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    // Old spellings of flags become the new ones, with a note (`deprecated`).
+    let mut argv = std::env::args_os();
+    let program = argv.next().unwrap_or_else(|| "exograsp".into());
+    let (args, notes) = deprecated::rewrite(argv.collect());
+    for n in &notes {
+        eprintln!("{n}");
+    }
+    let cli = Cli::parse_from(std::iter::once(program).chain(args));
     let result = match cli.command {
         Command::Detect(a) => cmd::detect::run(a),
         Command::Demo(a) => cmd::demo::run(a),

@@ -8,7 +8,7 @@
 //! In `run` nothing waits for Rerun in real time: each processed frame is copied into a
 //! snapshot and handed to a background thread only if that thread is idle (otherwise the frame
 //! is skipped for visualisation and counted), and the controller samples go to a second thread
-//! that drops when busy. In simulated time (`--fast`) every frame and tick is logged (the loop
+//! that drops when busy. In simulated time (`--clock simulated`) every frame and tick is logged (the loop
 //! waits for the logger; there is no real time to keep).
 
 use std::path::PathBuf;

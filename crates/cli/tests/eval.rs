@@ -32,7 +32,7 @@ fn accuracy_table_json_and_sweep() {
         "eval",
         "accuracy",
         set.to_str().unwrap(),
-        "--json",
+        "--out",
         json.to_str().unwrap(),
     ];
     args.extend(SMALL);

@@ -27,7 +27,8 @@ const SIM: &[&str] = &[
     "--set",
     "cloud.decimation=2",
     "--arm",
-    "--fast",
+    "--clock",
+    "simulated",
     "--quiet",
 ];
 

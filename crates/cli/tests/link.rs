@@ -68,7 +68,9 @@ fn spawn_mcu(extra: &[&str]) -> Mcu {
 fn probe_reports_versions_status_and_latency() {
     let mcu = spawn_mcu(&["--adc-bits", "12"]);
     let out = Command::new(EXE)
-        .args(["link", "probe", &mcu.path, "--count", "10", "--json"])
+        .args([
+            "link", "probe", &mcu.path, "--count", "10", "--format", "json",
+        ])
         .output()
         .unwrap();
     assert!(

@@ -140,7 +140,8 @@ fn an_existing_rrd_is_refused_unless_overwrite() {
             "sim:approach",
             "--sim-size",
             "160x120",
-            "--fast",
+            "--clock",
+            "simulated",
         ])
         .arg("--log")
         .arg(&log)
@@ -171,7 +172,8 @@ fn run_in_simulated_time_logs_every_frame_and_tick() {
             "cloud.decimation=2",
             "--sim-frames",
             "30",
-            "--fast",
+            "--clock",
+            "simulated",
             "--quiet",
         ])
         .arg("--log")

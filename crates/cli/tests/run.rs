@@ -81,7 +81,8 @@ const SIM: &[&str] = &[
     "--set",
     "cloud.decimation=2",
     "--arm",
-    "--fast",
+    "--clock",
+    "simulated",
 ];
 
 /// The paper's approach protocol (the RSR approach, stopping 25–35 cm from the banana, then a
@@ -101,7 +102,8 @@ const SIM_EQ14_APPROACH: &[&str] = &[
     "--target-rule",
     "eq14",
     "--arm",
-    "--fast",
+    "--clock",
+    "simulated",
 ];
 
 fn sim_run(dir: &Path, name: &str, extra: &[&str]) -> (Output, Vec<Value>) {
@@ -382,7 +384,8 @@ fn button_mode_from_a_script() {
         "button",
         "--script",
         script.to_str().unwrap(),
-        "--fast",
+        "--clock",
+        "simulated",
         "--log",
         log.to_str().unwrap(),
     ]);
@@ -423,7 +426,8 @@ fn force_mode_from_a_script() {
         "force",
         "--script",
         script.to_str().unwrap(),
-        "--fast",
+        "--clock",
+        "simulated",
         "--log",
         log.to_str().unwrap(),
     ]);
@@ -454,7 +458,8 @@ fn recorded_approach_folder_runs_to_the_end_released() {
         "--arm",
         "--source",
         &src,
-        "--fast",
+        "--clock",
+        "simulated",
         "--log",
         log.to_str().unwrap(),
     ]);
@@ -677,9 +682,10 @@ fn bad_arguments_give_clear_errors() {
                 "1".into(),
                 "--actuator".into(),
                 "serial:/dev/null".into(),
-                "--fast".into(),
+                "--clock".into(),
+                "simulated".into(),
             ],
-            "drop --fast",
+            "use --clock real",
         ),
         (
             vec![
@@ -741,7 +747,8 @@ fn log_is_never_overwritten_unless_asked() {
             script.to_str().unwrap().into(),
             "--tail-s".into(),
             "0.5".into(),
-            "--fast".into(),
+            "--clock".into(),
+            "simulated".into(),
             "--log".into(),
             log.to_str().unwrap().into(),
         ];

@@ -62,7 +62,7 @@ fn scenes_are_complete_consistent_and_reproducible() {
             "--set",
             "seen",
             "--wall",
-            "--min-visible-px",
+            "--min-target-px",
             "20",
         ])
     };
@@ -146,7 +146,7 @@ fn refuses_a_non_empty_directory_unless_forced() {
     assert!(stderr(&o).contains("not empty"), "{}", stderr(&o));
     assert!(!tmp.path().join("scene_0000_depth.png").exists());
     assert!(stderr(&o).contains("--overwrite"), "{}", stderr(&o));
-    // `--overwrite`, as in every other command (`--force` is an alias).
+    // `--overwrite`, as in every other command (`--force`: the old spelling, deprecated).
     for flag in ["--overwrite", "--force"] {
         let mut forced = base.to_vec();
         forced.push(flag);
@@ -186,7 +186,7 @@ fn wrong_input_gives_clear_errors() {
             "unknown object \"tomato\"",
         ),
         (
-            &["sim", "scenes", "--out", out, "--set", "fruit"],
+            &["sim", "scenes", "--out", out, "--object-set", "fruit"],
             "unknown object set",
         ),
         (&["sim", "scenes", "--out", out, "--count", "0"], "--count"),
@@ -404,7 +404,7 @@ fn grasp_protocol_sequence_has_its_phases_and_truth() {
             "--approached-not-nearest",
             "--reach-s",
             "2",
-            "--hold-s",
+            "--hold-before-lift-s",
             "1",
             "--palm-down-s",
             "1..1.5",
@@ -414,7 +414,7 @@ fn grasp_protocol_sequence_has_its_phases_and_truth() {
             "96",
             "--height",
             "72",
-            "--min-visible-px",
+            "--min-target-px",
             "20",
             "--seed",
             "7",
@@ -529,7 +529,10 @@ fn bad_protocol_options_name_the_flag() {
         ),
         (&["--protocol", "hover"], "--protocol"),
         (&["--min-range-m", "-0.1"], "--min-range-m"),
-        (&["--protocol", "grasp", "--hold-s", "-1"], "--hold-s"),
+        (
+            &["--protocol", "grasp", "--hold-before-lift-s", "-1"],
+            "--hold-before-lift-s",
+        ),
         (&["--protocol", "grasp", "--reach-s", "6..4"], "min <= max"),
         (&["--protocol", "grasp", "--lift-s", "x"], "--lift-s"),
         (&["--protocol", "grasp", "--frames", "50"], "--frames"),
@@ -581,11 +584,11 @@ fn from_real(out: &Path, protocol: &str, extra: &[&str]) -> Output {
         "160",
         "--height",
         "120",
-        "--min-visible-px",
+        "--min-target-px",
         "60",
         "--reach-s",
         "2.5",
-        "--hold-s",
+        "--hold-before-lift-s",
         "1",
         "--palm-down-s",
         "1",

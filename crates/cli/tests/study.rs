@@ -40,11 +40,11 @@ fn make_plan(dir: &Path) -> Vec<Vec<String>> {
         &[
             "study",
             "plan",
-            "--participants",
+            "--participant-count",
             "2",
             "--modes",
             "force-sensing,vision",
-            "--trials",
+            "--trial-count",
             "2",
             "--seed",
             "5",
@@ -84,11 +84,11 @@ fn plan_is_seeded_complete_and_not_overwritten() {
         &[
             "study",
             "plan",
-            "--participants",
+            "--participant-count",
             "2",
             "--modes",
             "force-sensing,vision",
-            "--trials",
+            "--trial-count",
             "2",
             "--seed",
             "5",
@@ -103,7 +103,7 @@ fn plan_is_seeded_complete_and_not_overwritten() {
         .args([
             "study",
             "plan",
-            "--participants",
+            "--participant-count",
             "2",
             "--seed",
             "1",
@@ -125,14 +125,7 @@ fn recorder_survives_kill_and_torn_line_then_resumes_without_loss_or_duplicates(
 
     // Session 1: answer 7 trials fully and the 8th half-way, then SIGKILL the process.
     let mut child = exograsp()
-        .args([
-            "study",
-            "record",
-            "--plan",
-            "plan.csv",
-            "--trials",
-            "trials.csv",
-        ])
+        .args(["study", "record", "--plan", "plan.csv", "trials.csv"])
         .current_dir(dir.path())
         .stdin(Stdio::piped())
         .stdout(Stdio::null())
@@ -174,14 +167,7 @@ fn recorder_survives_kill_and_torn_line_then_resumes_without_loss_or_duplicates(
 
     // Session 2: resume with the answers for trials 8.. and close stdin after 10 more.
     let mut child = exograsp()
-        .args([
-            "study",
-            "record",
-            "--plan",
-            "plan.csv",
-            "--trials",
-            "trials.csv",
-        ])
+        .args(["study", "record", "--plan", "plan.csv", "trials.csv"])
         .current_dir(dir.path())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -207,14 +193,7 @@ fn recorder_survives_kill_and_torn_line_then_resumes_without_loss_or_duplicates(
     let mut input = String::from("2\n");
     input += &(17..plan.len()).map(answers).collect::<String>();
     let mut child = exograsp()
-        .args([
-            "study",
-            "record",
-            "--plan",
-            "plan.csv",
-            "--trials",
-            "trials.csv",
-        ])
+        .args(["study", "record", "--plan", "plan.csv", "trials.csv"])
         .current_dir(dir.path())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -259,11 +238,11 @@ fn report_rom_simulate_and_table1() {
             "simulate",
             "--seed",
             "3",
-            "--participants",
+            "--participant-count",
             "6",
             "--out",
             "t.csv",
-            "--participants-out",
+            "--participant-table-out",
             "p.csv",
             "--rom-out",
             "rom.csv",
@@ -275,7 +254,7 @@ fn report_rom_simulate_and_table1() {
             "study",
             "report",
             "t.csv",
-            "--participants",
+            "--participant-table",
             "p.csv",
             "--out",
             "rep",
@@ -308,7 +287,7 @@ fn report_rom_simulate_and_table1() {
     assert!(std::fs::read(d.join("rep/gas_by_object.png"))
         .expect("png")
         .starts_with(b"\x89PNG"));
-    // Existing report not replaced without --overwrite (`--force` is an alias).
+    // Existing report not replaced without --overwrite.
     let out = exograsp()
         .args(["study", "report", "t.csv", "--out", "rep"])
         .current_dir(d)
@@ -322,7 +301,7 @@ fn report_rom_simulate_and_table1() {
             "t.csv",
             "--out",
             "rep",
-            "--force",
+            "--overwrite",
             "--formats",
             "svg",
         ],

@@ -288,7 +288,9 @@ fn pulses() {
 fn probe_reports_an_arduino_uno() {
     let uno = uno!("probe_reports_an_arduino_uno", None);
     let out = Command::new(EXE)
-        .args(["link", "probe", &uno.pty, "--count", "20", "--json"])
+        .args([
+            "link", "probe", &uno.pty, "--count", "20", "--format", "json",
+        ])
         .output()
         .unwrap();
     assert!(

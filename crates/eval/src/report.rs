@@ -398,7 +398,7 @@ pub struct AccuracyRun<'a> {
     pub sets: Vec<(String, &'a str, &'a AccuracyReport)>,
 }
 
-/// The JSON report of `exograsp eval accuracy` (`--json` / `--format json`): the scorer's
+/// The JSON report of `exograsp eval accuracy` (`--out FILE` / `--format json`): the scorer's
 /// thresholds and, per configuration run, every set's report.
 pub fn accuracy_json(score: &crate::ScoreConfig, runs: &[AccuracyRun<'_>]) -> serde_json::Value {
     serde_json::json!({

@@ -1,5 +1,5 @@
 //! `exograsp.eval`: the accuracy evaluation of `exograsp eval accuracy` on labelled sets, with
-//! the report the CLI writes with `--json`.
+//! the report the CLI writes with `--out FILE`.
 
 use std::path::PathBuf;
 

@@ -4,7 +4,7 @@
 //!
 //! It is `exograsp run` with fixed settings:
 //! `exograsp run --source 'sim:approach:banana?protocol=grasp&seed=6&size=320x240'
-//!  --set cloud.decimation=3 --hold-s 6 --arm --fast` (decimation 3 at 320×240 keeps the point
+//!  --set cloud.decimation=3 --hold-s 6 --arm --clock simulated` (decimation 3 at 320×240 keeps the point
 //! density of the default 6 at 640×480; everything else is the product's defaults, the target
 //! rule `intent` among them).
 

@@ -172,13 +172,13 @@ impl RunOptions {
         }
         if self.virtual_time && self.source.as_ref().is_some_and(SourceSpec::is_network) {
             anyhow::bail!(
-                "--source {} is a live stream and runs in real time; drop --fast",
+                "--source {} is a live stream and runs in real time; use --clock real",
                 self.source_label()
             );
         }
         if self.virtual_time && self.actuator.needs_real_time() {
             anyhow::bail!(
-                "--actuator {} runs in real time; drop --fast",
+                "--actuator {} runs in real time; use --clock real",
                 self.actuator.describe()
             );
         }
@@ -425,7 +425,7 @@ impl<'o, 'a, 's> RunLoop<'o, 'a, 's> {
         options.validate()?;
         anyhow::ensure!(
             !(options.virtual_time && actuator.needs_real_time()),
-            "--actuator {} runs in real time; drop --fast",
+            "--actuator {} runs in real time; use --clock real",
             actuator.describe()
         );
         let mode = options.controller.mode;

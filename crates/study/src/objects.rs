@@ -7,7 +7,7 @@
 //! * the 7 YCB objects carry the values published for the YCB set (Calli et al. 2015,
 //!   "Benchmarking in manipulation research…", object table; `source = "YCB"`);
 //! * the 8 others carry **typical values for such an object**, not measurements of the
-//!   paper's items (`source = "typical"`). Replace them with your own by `--objects FILE`.
+//!   paper's items (`source = "typical"`). Replace them with your own by `--object-table FILE`.
 //!
 //! Grasp types are not listed per object in the paper. The assignment here follows Calli
 //! et al.'s grasp taxonomy and the objects' shapes, with five objects per type — which is

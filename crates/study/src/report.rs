@@ -39,7 +39,7 @@ pub fn check_against_objects(
                 file: source.into(),
                 line: t.line,
                 message: format!(
-                    "object {:?} is not in the object table (pass --objects FILE to extend it)",
+                    "object {:?} is not in the object table (pass --object-table FILE to extend it)",
                     t.key.object
                 ),
             }),

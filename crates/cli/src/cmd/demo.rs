@@ -6,7 +6,7 @@
 //!
 //! It is `exograsp run` with fixed settings (`exograsp_runtime::demo`, shared with the run
 //! loop's tests): `exograsp run --source 'sim:approach:banana?protocol=grasp&seed=6&size=320x240'
-//!  --set cloud.decimation=3 --hold-s 6 --arm --fast` (decimation 3 at 320×240 keeps the point
+//!  --set cloud.decimation=3 --hold-s 6 --arm --clock simulated` (decimation 3 at 320×240 keeps the point
 //! density of the default 6 at 640×480; the target rule is the default, `intent`).
 
 use std::io::Write;
@@ -15,7 +15,7 @@ use std::process::ExitCode;
 
 use exograsp_runtime::Requests;
 
-use super::run::Prepared;
+use super::run::{Clock, Prepared};
 
 /// Arguments (all optional).
 #[derive(clap::Args)]
@@ -26,9 +26,10 @@ pub struct Args {
     /// The approached object (see `exograsp sim objects`).
     #[arg(long, default_value = "banana")]
     pub object: String,
-    /// Run in real time (10 fps, about 14 s) instead of simulated time.
-    #[arg(long)]
-    pub real_time: bool,
+    /// The run's clock: `simulated` (the default: finishes in seconds, the same timeline every
+    /// run) or `real` (10 fps, about 15 s).
+    #[arg(long, value_enum, default_value_t = Clock::Simulated, value_name = "CLOCK")]
+    pub clock: Clock,
     /// Also write the JSON-lines event log here (refused if it exists, unless --overwrite).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
@@ -44,7 +45,7 @@ pub use exograsp_runtime::demo::DEMO_SEED;
 /// The run the demo makes: the fixed settings of `exograsp_runtime::demo`.
 fn prepared(a: &Args) -> anyhow::Result<Prepared> {
     a.rerun.check_available()?;
-    let options = exograsp_runtime::demo::demo_options(&a.object, a.seed, a.real_time)
+    let options = exograsp_runtime::demo::demo_options(&a.object, a.seed, a.clock == Clock::Real)
         .map_err(|e| super::config::word(e, &|_| "--set"))?;
     options.validate()?;
     Ok(Prepared {
@@ -67,7 +68,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
              simulated glove, {} time",
             args.object,
             args.seed,
-            if args.real_time { "real" } else { "simulated" }
+            if args.clock == Clock::Real {
+                "real"
+            } else {
+                "simulated"
+            }
         )?;
         o.flush()?;
     }

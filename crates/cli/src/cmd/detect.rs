@@ -71,12 +71,8 @@ pub struct Args {
     pub overwrite: bool,
     #[command(flatten)]
     pub rerun: RerunArgs,
-    /// Read frames from a source instead of files: `bag:FILE` (RealSense .bag / .db3),
-    /// `dir:PATH` (a frame folder, with `timestamps.txt` if it has one),
-    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (the simulator), or
-    /// with the `realsense` feature `realsense[:SERIAL][?OPTIONS]` (a live camera) /
-    /// `realsense-bag:FILE` (librealsense playback; docs/realsense.md).
-    #[arg(long, value_name = "SPEC", conflicts_with = "frames")]
+    /// Read frames from a source instead of files (the one `--source` grammar).
+    #[arg(long, value_name = "SRC", conflicts_with = "frames", help = super::args::SOURCE_HELP)]
     pub source: Option<String>,
     /// Colour beside each frame (`NAME_color.png|jpg` beside `NAME_depth.png`, or a source's
     /// colour stream aligned to depth): `auto` (where there is one), `off` (depth only) or

@@ -19,6 +19,7 @@ use exograsp_io::{read_intrinsics, write_atomic, Overwrite};
 use exograsp_runtime::detect::WallClock;
 use serde_json::{json, Value};
 
+use super::args::{Format, OutputArgs};
 use super::config::{resolve_run, word, ControllerArgs, DetectorArgs};
 
 /// Subcommands.
@@ -53,15 +54,8 @@ pub struct GraspArgs {
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Write the report as JSON to this file (refuses to replace a file unless --overwrite).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Replace the --json file if it exists.
-    #[arg(long)]
-    pub overwrite: bool,
-    /// What to print on stdout: a readable table, or the JSON report.
-    #[arg(long, default_value = "table", value_parser = ["table", "json"])]
-    pub format: String,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// Options shared by both subcommands.
@@ -98,15 +92,8 @@ pub struct Common {
     /// (1080 with the defaults), recomputed per --sweep setting.
     #[arg(long, value_name = "PX")]
     pub min_target_px: Option<usize>,
-    /// Write the report as JSON to this file (refuses to replace a file unless --overwrite).
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Replace the --json file if it exists.
-    #[arg(long)]
-    pub overwrite: bool,
-    /// What to print on stdout: a readable table, or the JSON report.
-    #[arg(long, default_value = "table", value_parser = ["table", "json"])]
-    pub format: String,
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Most failures listed in the table.
     #[arg(long, default_value_t = 20, value_name = "N")]
     pub max_failures: usize,
@@ -164,13 +151,7 @@ pub fn run(command: Command) -> anyhow::Result<ExitCode> {
 
 fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
     use exograsp_eval::grasp::{evaluate_grasp, sequence_dirs, GraspEvalConfig};
-    if let (Some(p), false) = (&a.json, a.overwrite) {
-        anyhow::ensure!(
-            !p.exists(),
-            "--json {}: the file exists; pass --overwrite to replace it",
-            p.display()
-        );
-    }
+    check_out_target(&a.output)?;
     anyhow::ensure!(
         a.identity_gate_mm.is_finite() && a.identity_gate_mm > 0.0,
         "--identity-gate-mm: expected a distance > 0, got {}",
@@ -207,7 +188,7 @@ fn grasp(a: GraspArgs) -> anyhow::Result<ExitCode> {
     // The report says what it scored: the configuration the runs were made with.
     let mut value = serde_json::to_value(&report)?;
     value["config"] = json!({"detect": cfg.run.detect, "controller": cfg.run.controller});
-    emit_to(a.json.as_deref(), a.overwrite, &a.format, &value, &table)?;
+    emit_to(&a.output, &value, &table)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -300,12 +281,17 @@ fn score_config(c: &Common) -> anyhow::Result<ScoreConfig> {
     Ok(s)
 }
 
-/// Refuses an existing --json file before any work is done.
+/// Refuses an existing --out file before any work is done.
 fn check_json_target(c: &Common) -> anyhow::Result<()> {
-    if let Some(p) = &c.json {
+    check_out_target(&c.output)
+}
+
+/// Refuses an existing --out file (without --overwrite).
+fn check_out_target(o: &OutputArgs) -> anyhow::Result<()> {
+    if let Some(p) = o.out() {
         anyhow::ensure!(
-            c.overwrite || !p.exists(),
-            "{} exists; pass --overwrite to replace it",
+            o.overwrite || !p.exists(),
+            "--out {}: the file exists; pass --overwrite to replace it",
             p.display()
         );
     }
@@ -313,17 +299,12 @@ fn check_json_target(c: &Common) -> anyhow::Result<()> {
 }
 
 fn emit(c: &Common, report: &Value, table: &str) -> anyhow::Result<()> {
-    emit_to(c.json.as_deref(), c.overwrite, &c.format, report, table)
+    emit_to(&c.output, report, table)
 }
 
-fn emit_to(
-    json: Option<&std::path::Path>,
-    overwrite: bool,
-    format: &str,
-    report: &Value,
-    table: &str,
-) -> anyhow::Result<()> {
-    if let Some(p) = json {
+fn emit_to(o: &OutputArgs, report: &Value, table: &str) -> anyhow::Result<()> {
+    let overwrite = o.overwrite;
+    if let Some(p) = o.out() {
         let mut bytes = serde_json::to_vec_pretty(report)?;
         bytes.push(b'\n');
         let mode = if overwrite {
@@ -335,7 +316,7 @@ fn emit_to(
     }
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    if format == "json" {
+    if o.format == Format::Json {
         serde_json::to_writer_pretty(&mut out, report)?;
         out.write_all(b"\n")?;
     } else {

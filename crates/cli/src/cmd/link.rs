@@ -8,6 +8,8 @@ use anyhow::Context;
 use exograsp_link::{GloveLink, LinkConfig};
 use exograsp_protocol::{board_id, faults, flags, Status, PROTOCOL_VERSION};
 
+use super::args::Format;
+
 /// Subcommands.
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -29,9 +31,9 @@ pub struct ProbeArgs {
     /// Reply timeout per attempt, in milliseconds.
     #[arg(long, default_value_t = 200)]
     pub timeout_ms: u64,
-    /// Print one JSON object instead of the human-readable readout.
-    #[arg(long)]
-    pub json: bool,
+    /// What to print on stdout: the readable readout, or one JSON object.
+    #[arg(long, value_enum, default_value_t = Format::Text, value_name = "FORMAT")]
+    pub format: Format,
 }
 
 /// Runs the subcommand.
@@ -106,7 +108,7 @@ fn probe(args: &ProbeArgs) -> anyhow::Result<ExitCode> {
     let (min, max) = (rtt_ms[0], rtt_ms[rtt_ms.len() - 1]);
     let fw = hello.firmware_version;
     let c = status.counters;
-    if args.json {
+    if args.format == Format::Json {
         let out = serde_json::json!({
             "port": args.port,
             "protocol_version": hello.protocol_version,

@@ -19,14 +19,8 @@ use exograsp_io::{write_atomic, write_color_png, write_depth_png, Overwrite};
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Depth source: `bag:FILE` (a RealSense .bag or .db3), `dir:PATH` (a frame folder),
-    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (the simulator's
-    /// frames, without their ground truth),
-    /// `realsense[:SERIAL][?width=&height=&fps=&rate=&timeout_ms=&reset=&reconnect=]` (a live
-    /// camera) or `realsense-bag:FILE` (librealsense's own playback); the last two need the
-    /// `realsense` feature (docs/realsense.md).
-    #[arg(long, value_name = "SPEC")]
-    pub source: String,
+    #[command(flatten)]
+    pub source: super::args::SourceArgs,
     /// Output folder; created if absent, refused if it exists and is not empty.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -37,19 +31,19 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    if args.source.starts_with("sim:") {
+    if args.source.source.starts_with("sim:") {
         eprintln!(
             "exograsp record: note: only the depth frames of --source {} are saved; `exograsp \
              sim approach --out DIR` writes simulated sequences with their ground truth",
-            args.source
+            args.source.source
         );
     }
     // The folder is checked first and made only once the source is open: a bad source leaves
     // nothing behind.
     let create = check_out_dir(&args.out)?;
-    let mut source = exograsp_runtime::source::open(&args.source, &Default::default())
+    let mut source = exograsp_runtime::source::open(&args.source.source, &Default::default())
         .map_err(|e| anyhow::anyhow!("{e}"))
-        .with_context(|| format!("opening source `{}`", args.source))?;
+        .with_context(|| format!("opening source `{}`", args.source.source))?;
     if create {
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("{}: cannot create the output folder", args.out.display()))?;
@@ -133,7 +127,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             "{e}; the {n} frames before it were saved in {}",
             args.out.display()
         ),
-        (None, 0) => bail!("source `{}` gave no frames", args.source),
+        (None, 0) => bail!("source `{}` gave no frames", args.source.source),
         (None, n) => {
             eprintln!("exograsp: recorded {n} frames to {}", args.out.display());
             Ok(ExitCode::SUCCESS)

@@ -11,7 +11,8 @@
 //!   same grammar as every command's `--source`, see `exograsp_runtime::source`).
 //! - The newest frame is always the one processed (single-slot mailbox, drops counted); the
 //!   controller ticks at `--tick-hz` (100) also between frames.
-//! - `--fast`: simulated time (one tick per step, no sleeping; deterministic). Default: real
+//! - `--clock simulated`: simulated time (one tick per step, no sleeping; deterministic).
+//!   Default: `--clock real`, real
 //!   monotonic time.
 //! - On stdin (with `--stdin`): `s` prints the stats line, `r` releases, `a` re-arms, `q` stops
 //!   (released state, log flushed). `--stats-every S` prints the stats line every S seconds.
@@ -52,17 +53,22 @@ pub enum Mode {
     Button,
 }
 
+/// The clock a run goes by (`--clock`, in `run` and `demo`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Clock {
+    /// Monotonic real time: the loop sleeps until the next tick or frame is due.
+    Real,
+    /// Simulated time: one tick per step, no sleeping; deterministic.
+    Simulated,
+}
+
 /// Arguments of `exograsp run`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// Depth source: `dir:PATH` or PATH (frame folder), `bag:FILE`,
-    /// `sim:approach[:OBJECT][?seed=N&frames=N&fps=F&size=WxH&dwell_s=S]` (keys not given come
-    /// from --seed, --sim-frames, --fps, --sim-size, --sim-dwell-s),
-    /// `realsense[:SERIAL][?OPTIONS]` (a live camera) or `realsense-bag:FILE` (librealsense
-    /// playback); the last two need the `realsense` feature (docs/realsense.md). Optional in the
-    /// force and button modes.
-    #[arg(long, value_name = "SRC")]
-    pub source: Option<String>,
+    /// The depth source (optional in the force and button modes; a `sim:approach` source's keys
+    /// not given come from --seed, --sim-frames, --fps, --sim-size, --sim-dwell-s).
+    #[command(flatten)]
+    pub source: super::args::OptionalSourceArgs,
     /// Control mode.
     #[arg(long, value_enum, default_value_t = Mode::Vision)]
     pub mode: Mode,
@@ -94,9 +100,10 @@ pub struct Args {
     /// needs --fps); stop with --duration-s, `q` or a signal.
     #[arg(long = "loop")]
     pub loop_source: bool,
-    /// Simulated time: deterministic, as fast as the machine goes (no sleeping).
-    #[arg(long)]
-    pub fast: bool,
+    /// The loop's clock: `real` (monotonic time, sleeping between ticks) or `simulated`
+    /// (deterministic, as fast as the machine goes, no sleeping).
+    #[arg(long, value_enum, default_value_t = Clock::Real, value_name = "CLOCK")]
+    pub clock: Clock,
     /// Controller ticks per second (between frames too).
     #[arg(long, default_value_t = 100.0, value_name = "HZ")]
     pub tick_hz: f64,
@@ -191,7 +198,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         min_target_px: exograsp_sim::min_target_px(&config.detect),
         ..SimSpec::default()
     };
-    let source = match &a.source {
+    let source = match &a.source.source {
         Some(s) => Some(
             SourceSpec::parse(s, &sim)?.with_folder_options(a.intrinsics.clone(), a.depth_unit),
         ),
@@ -204,7 +211,7 @@ pub(crate) fn prepare(a: &Args) -> anyhow::Result<Prepared> {
         stall_after_frames: a.stall_after_frames,
         actuator: ActuatorSpec::parse(&a.actuator).map_err(anyhow::Error::msg)?,
         tick_hz: a.tick_hz,
-        virtual_time: a.fast,
+        virtual_time: a.clock == Clock::Simulated,
         duration_s: a.duration_s,
         tail_s: a.tail_s,
         stats_every_s: a.stats_every,

@@ -38,15 +38,10 @@ pub struct Common {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Objects to draw from, comma-separated (see `exograsp sim objects`).
-    #[arg(long, conflicts_with = "set")]
+    #[arg(long, value_name = "NAME,...", conflicts_with = "set")]
     objects: Option<String>,
-    /// Object set to draw from: seen, unseen or all (`--set` is accepted too).
-    #[arg(
-        long = "object-set",
-        alias = "set",
-        default_value = "all",
-        value_name = "SET"
-    )]
+    /// Object set to draw from: seen, unseen or all.
+    #[arg(long = "object-set", default_value = "all", value_name = "SET")]
     set: String,
     /// Image width, px (intrinsics of a D415 depth stream with 40° vertical FOV, or with
     /// `--sensor d435` of a D435 depth stream aligned to its 42.5° colour stream).
@@ -73,18 +68,19 @@ pub struct Common {
     /// `sim scenes --layout wall|mixed` put a wall at the table's edge, with objects against it).
     #[arg(long)]
     wall: bool,
-    /// Minimum visible pixels of a ground-truth target candidate (the `target` of NAME_gt.json).
+    /// Fewest visible pixels of a true-target candidate (the `target` of NAME_gt.json; the rule
+    /// `exograsp eval --min-target-px` scores with).
     /// Default: what the detector's default configuration can pick, target.min_cluster_points ×
     /// cloud.decimation² (30 × 6² = 1080). `exograsp eval` recomputes the target for the
     /// configuration it scores, so this only affects the JSON.
     #[arg(long, value_name = "PX")]
-    min_visible_px: Option<usize>,
+    min_target_px: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
     /// Write into a non-empty directory, overwriting files of the same names.
-    #[arg(long = "overwrite", visible_alias = "force")]
-    force: bool,
+    #[arg(long)]
+    overwrite: bool,
 }
 
 /// `exograsp sim scenes`.
@@ -225,7 +221,7 @@ pub struct ApproachArgs {
     contact_distance_m: Option<Range>,
     /// Hold before the lift, s [default: 3].
     #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
-    hold_s: Option<Range>,
+    hold_before_lift_s: Option<Range>,
     /// Lift with pronation, s [default: 0.8..1.2].
     #[arg(long, value_name = "S|MIN..MAX", value_parser = parse_range, allow_hyphen_values = true)]
     lift_s: Option<Range>,
@@ -361,7 +357,7 @@ fn approach_flag(field: &str) -> Option<&'static str> {
         "reach_s" => "--reach-s",
         "contact_s" => "--contact-s",
         "contact_distance_m" => "--contact-distance-m",
-        "hold_s" => "--hold-s",
+        "hold_s" => "--hold-before-lift-s",
         "lift_s" => "--lift-s",
         "lift_m" => "--lift-m",
         "palm_down_s" => "--palm-down-s",
@@ -390,9 +386,9 @@ fn parse_distractors(s: &str) -> Result<(usize, usize), String> {
     exograsp_sim::parse_count_range(s)
 }
 
-/// `--min-visible-px`, defaulting to what the detector's default configuration can pick.
+/// `--min-target-px`, defaulting to what the detector's default configuration can pick.
 fn min_visible_px(c: &Common) -> usize {
-    c.min_visible_px
+    c.min_target_px
         .unwrap_or_else(|| exograsp_sim::min_target_px(&exograsp_core::DetectConfig::default()))
 }
 
@@ -495,7 +491,7 @@ fn scenes(a: ScenesArgs) -> anyhow::Result<ExitCode> {
         seed: c.seed,
     };
     let threads = threads(c)?;
-    output::prepare_output_dir(&c.out, c.force)?;
+    output::prepare_output_dir(&c.out, c.overwrite)?;
     let start = Instant::now();
     let w = output::write_scenes(&c.out, &spec, a.count, threads)?;
     eprintln!(
@@ -532,7 +528,7 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
     if a.frames.is_some() && a.protocol != Protocol::Approach {
         anyhow::bail!(
             "--frames: applies to --protocol approach only; a {} sequence's length follows from \
-             its durations (--reach-s, --hold-s, ...) and --fps",
+             its durations (--reach-s, --hold-before-lift-s, ...) and --fps",
             a.protocol
         );
     }
@@ -561,7 +557,7 @@ fn approach(a: ApproachArgs) -> anyhow::Result<ExitCode> {
         approached,
     };
     let threads = threads(c)?;
-    output::prepare_output_dir(&c.out, c.force)?;
+    output::prepare_output_dir(&c.out, c.overwrite)?;
     let start = Instant::now();
     let w = output::write_approach(&c.out, &spec, threads).map_err(approach_error)?;
     eprintln!(
@@ -581,7 +577,7 @@ fn timing(a: &ApproachArgs, d: ProtocolConfig) -> ProtocolConfig {
         reach_s: a.reach_s.unwrap_or(d.reach_s),
         contact_s: a.contact_s.unwrap_or(d.contact_s),
         contact_distance_m: a.contact_distance_m.unwrap_or(d.contact_distance_m),
-        hold_s: a.hold_s.unwrap_or(d.hold_s),
+        hold_s: a.hold_before_lift_s.unwrap_or(d.hold_s),
         lift_s: a.lift_s.unwrap_or(d.lift_s),
         lift_m: a.lift_m.unwrap_or(d.lift_m),
         palm_down_s: a.palm_down_s.unwrap_or(d.palm_down_s),
@@ -697,7 +693,7 @@ fn approach_from_real(a: &ApproachArgs) -> anyhow::Result<ExitCode> {
         fingers: Default::default(),
     };
     let threads = threads(c)?;
-    output::prepare_output_dir(&c.out, c.force)?;
+    output::prepare_output_dir(&c.out, c.overwrite)?;
     let start = Instant::now();
     let w = output::write_real(&c.out, &spec, threads).map_err(approach_error)?;
     eprintln!(

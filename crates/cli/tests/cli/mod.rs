@@ -46,13 +46,6 @@ pub fn sim(out: &std::path::Path, args: &[&str]) {
 /// [`sim`] with 160 × 120 frames (objects of 60 px and more count).
 pub fn sim_small(out: &std::path::Path, args: &[&str]) {
     let mut a = args.to_vec();
-    a.extend_from_slice(&[
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--min-visible-px",
-        "60",
-    ]);
+    a.extend_from_slice(&["--width", "160", "--height", "120", "--min-target-px", "60"]);
     sim(out, &a);
 }

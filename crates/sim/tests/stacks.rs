@@ -1,5 +1,6 @@
 //! Stacked objects (`--layout stack`: an object resting on another's top face) against the
 //! detector's stack cut (`separation.stacks`, core's `stack` module): simulated D415 scenes.
+#![allow(clippy::unwrap_used)] // A test: a failed unwrap is a failed test, with its place.
 
 use exograsp_core::{DetectConfig, Detector, NoClock};
 use exograsp_sim::{d415_intrinsics, Layout, LayoutConfig, SceneConfig, ScenesSpec, SensorModel};

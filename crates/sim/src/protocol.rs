@@ -568,6 +568,32 @@ pub(crate) fn protocol_trajectory(
     }
 }
 
+/// The hand while it holds the object (hold, lift and pronate, palm down, release), at `tau`
+/// (0..1) into the phase: its lift, m, its roll, rad, and the hand's occlusion of the view.
+/// The lift and the pronation follow a minimum-jerk profile; the release opens the fingers
+/// halfway. Other phases are not holding ones: `(0, 0, occ_max)`.
+pub(crate) fn holding_pose(
+    phase: Phase,
+    tau: f64,
+    lift_m: f64,
+    pronation_rad: f64,
+    occ_max: f64,
+) -> (f64, f64, f64) {
+    match phase {
+        Phase::LiftPronate => {
+            let sl = minimum_jerk(tau);
+            (lift_m * sl, pronation_rad * sl, occ_max)
+        }
+        Phase::PalmDown => (lift_m, pronation_rad, occ_max),
+        Phase::Release => (
+            lift_m,
+            pronation_rad,
+            occ_max * (1.0 - 0.5 * minimum_jerk(tau)),
+        ),
+        _ => (0.0, 0.0, occ_max),
+    }
+}
+
 /// Fingers' share of the image for a hand at `distance_m` from an object while reaching, as a
 /// fraction of the closed hand's: the preshape brings them into view from 0.3 m on, to half
 /// of the closed hand's share at 0.12 m.
@@ -648,15 +674,8 @@ fn reach_trajectory(
                 let p = preshape(d_near);
                 occ = occ_max * (p + (1.0 - p) * minimum_jerk(tau));
             }
-            Phase::Hold => occ = occ_max,
-            Phase::LiftPronate => {
-                let sl = minimum_jerk(tau);
-                (lift, roll, occ) = (lift_m * sl, pronation * sl, occ_max);
-            }
-            Phase::PalmDown => (lift, roll, occ) = (lift_m, pronation, occ_max),
-            Phase::Release => {
-                (lift, roll) = (lift_m, pronation);
-                occ = occ_max * (1.0 - 0.5 * minimum_jerk(tau));
+            Phase::Hold | Phase::LiftPronate | Phase::PalmDown | Phase::Release => {
+                (lift, roll, occ) = holding_pose(phase, tau, lift_m, pronation, occ_max);
             }
             Phase::Withdraw => {
                 let sw = minimum_jerk(tau);

@@ -35,7 +35,8 @@ use crate::approach::{minimum_jerk, ApproachConfig};
 use crate::error::{invalid, SimError};
 use crate::geometry::{add, dot, norm, normalize, scale, sub, Pose, Vec3};
 use crate::protocol::{
-    lateral, look, preshape, towards_camera, HandNoise, Phase, Protocol, Timeline, Trajectory,
+    holding_pose, lateral, look, preshape, towards_camera, HandNoise, Phase, Protocol, Timeline,
+    Trajectory,
 };
 use crate::real::capture::Capture;
 use crate::scene::Range;
@@ -476,15 +477,8 @@ fn reach(
                 let p = preshape(near_m + 0.04);
                 occ = occ_max * (p + (1.0 - p) * minimum_jerk(tau));
             }
-            Phase::Hold => occ = occ_max,
-            Phase::LiftPronate => {
-                let sl = minimum_jerk(tau);
-                (lift, roll, occ) = (lift_m * sl, pronation * sl, occ_max);
-            }
-            Phase::PalmDown => (lift, roll, occ) = (lift_m, pronation, occ_max),
-            Phase::Release => {
-                (lift, roll) = (lift_m, pronation);
-                occ = occ_max * (1.0 - 0.5 * minimum_jerk(tau));
+            Phase::Hold | Phase::LiftPronate | Phase::PalmDown | Phase::Release => {
+                (lift, roll, occ) = holding_pose(phase, tau, lift_m, pronation, occ_max);
             }
             Phase::Withdraw => {
                 let sw = minimum_jerk(tau);
